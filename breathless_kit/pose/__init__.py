@@ -1,0 +1,1 @@
+"""Pose fitting: from a dancer's keypoints or video to a robot motif."""

@@ -1,0 +1,1 @@
+"""Previews: the meshcat stage scene and animations, matplotlib joint plots."""

@@ -1,0 +1,5 @@
+"""`breathless emulator` (filled in as it is built)."""
+
+
+def register(sub):
+    pass

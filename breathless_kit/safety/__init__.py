@@ -1,0 +1,1 @@
+"""Safety: lint every motion, a streaming governor, safe transitions, clean recordings."""

@@ -1,0 +1,5 @@
+"""Subcommands of this area (filled in as it is built)."""
+
+
+def register(sub):
+    pass
