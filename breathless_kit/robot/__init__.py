@@ -1,1 +1,12 @@
-"""The robot layer: simulated UR5e, the ur_rtde driver, the controller emulator."""
+"""The robot layer: ``connect("sim")`` (the simulated UR5e) or ``connect("ur:HOST")`` (ur_rtde).
+
+See :mod:`breathless_kit.robot.base` for the interface every robot offers.
+"""
+from .base import (ConnectionLost, EmergencyStop, NotAnswering, NotInRemoteControl, NotListening,
+                   ProtectiveStop, Robot, RobotFault, RobotState, RobotTimeout, StreamStats, TapEvent)
+from .connect import connect, parse_robot
+from .tap import TapDetector, detect_tap, tap_signal
+
+__all__ = ["connect", "parse_robot", "Robot", "RobotState", "StreamStats", "TapEvent", "RobotFault",
+           "ProtectiveStop", "EmergencyStop", "ConnectionLost", "RobotTimeout", "NotInRemoteControl",
+           "NotListening", "NotAnswering", "TapDetector", "detect_tap", "tap_signal"]

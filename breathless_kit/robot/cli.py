@@ -1,5 +1,149 @@
-"""Subcommands of this area (filled in as it is built)."""
+"""``breathless play | detect-tap | teach | replay``: the robot layer's subcommands."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import UserError
 
 
 def register(sub):
-    pass
+    p = sub.add_parser("play", help="lint, move to the start safely, stream to the robot, stop safely")
+    p.add_argument("source", metavar="MOTIF_OR_TRAJECTORY", help="a motif (.yaml) or a trajectory (.csv/.txt/.npy)")
+    _robot_args(p)
+    p.add_argument("--seconds", type=float, help="play only the first S seconds")
+    p.add_argument("--stats", help="write streaming figures to STATS.json")
+    p.add_argument("--lookahead", type=float, default=0.2, help="servoJ lookahead, s (0.03–0.2; default 0.2)")
+    p.add_argument("--gain", type=float, default=None, help="servoJ gain (100–2000; default 1000, 400 for recordings)")
+    p.set_defaults(func=_cmd_play)
+
+    p = sub.add_parser("detect-tap", help="find the first tap in a force log (CSV t,fx,fy,fz in N)")
+    p.add_argument("forces", metavar="FORCES.csv")
+    p.add_argument("--window", type=int, default=10, help="samples averaged (default 10)")
+    p.add_argument("--threshold", type=float, default=20.0, help="N above the baseline (default 20)")
+    p.add_argument("--json", action="store_true", help='print {"index": i, "t": s} (null when none)')
+    p.set_defaults(func=_cmd_detect_tap)
+
+    p = sub.add_parser("teach", help="teach mode: record what the dancer shows the arm")
+    _robot_args(p)
+    p.add_argument("--seconds", type=float, required=True, help="how long to record")
+    p.add_argument("-o", "--output", required=True, metavar="REC.txt", help="the recording (.txt)")
+    p.set_defaults(func=_cmd_teach)
+
+    p = sub.add_parser("replay", help="clean and lint a recording, then play it on the robot")
+    p.add_argument("recording", metavar="REC.txt")
+    _robot_args(p)
+    p.add_argument("--gain", type=float, default=400, help="servoJ gain (default 400)")
+    p.set_defaults(func=_cmd_replay)
+
+
+def _governed(robot, fn, *args, **kw):
+    """Run a streaming call; a governor fault (the stop ramp already sent) becomes a clear error."""
+    from ..safety import GovernorFault
+
+    try:
+        return fn(*args, **kw)
+    except GovernorFault as e:
+        raise UserError(f"{robot.name}: stopped by the safety governor: {e}") from None
+
+
+def _robot_args(p):
+    p.add_argument("--robot", default="sim", help="sim (default) or ur:HOST")
+    p.add_argument("--profile", default="stage", help="safety profile: stage (default) or ur5e")
+
+
+def _load(source: str):
+    from ..motif import load_motif
+    from ..trajectory import TRAJECTORY_SUFFIXES, load_trajectory
+
+    path = Path(source)
+    suffix = path.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        motif = load_motif(path)
+        t, q = motif.sample(500)
+        return t, q, motif, False
+    if suffix in TRAJECTORY_SUFFIXES:
+        t, q = load_trajectory(path, allow_repeated_times=(suffix == ".txt"))
+        return t, q, None, suffix == ".txt"
+    raise UserError(f"{source}: give a motif (.yaml) or a trajectory (.csv, .txt, .npy)")
+
+
+def _cmd_play(args) -> int:
+    import numpy as np
+
+    from ..safety import clean_recording, enforce, lint
+    from .connect import connect, parse_robot
+
+    parse_robot(args.robot)
+    t, q, motif, recording = _load(args.source)
+    if args.seconds is not None:
+        if args.seconds <= 0:
+            raise UserError(f"--seconds must be positive, got {args.seconds:g}")
+        keep = t <= t[0] + args.seconds + 1e-9
+        t, q = t[keep], q[keep]
+    if recording or (t.size > 1 and np.ptp(np.diff(t)) > 1e-6):
+        t, q = clean_recording(t, q)
+    t = t - t[0]
+    enforce(lint(t, q, args.profile, recording=recording, motif=motif, source=args.source), "strict")
+    gain = args.gain if args.gain is not None else (400 if recording else 1000)
+    with connect(args.robot, profile=args.profile) as robot:
+        _governed(robot, robot.move_to_start, t, q)
+        stats = _governed(robot, robot.play, t, q, lookahead=args.lookahead, gain=gain)
+        robot.stop()
+    figures = stats.to_dict()
+    if args.stats:
+        Path(args.stats).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.stats).write_text(json.dumps(figures, indent=2) + "\n")
+    print(f"played {figures['samples_sent']} samples ({figures['duration_s']:.2f} s) on {args.robot}: "
+          f"period p99 {figures['period_ms']['p99']:.3f} ms, {figures['deadline_misses']} deadline misses, "
+          f"max tracking error {figures['max_tracking_error_rad']:.4f} rad")
+    return 0
+
+
+def _cmd_detect_tap(args) -> int:
+    from .tap import detect_tap, load_forces
+
+    if args.window < 1:
+        raise UserError(f"--window must be at least 1 sample, got {args.window}")
+    t, f = load_forces(args.forces)
+    i = detect_tap(f, args.window, args.threshold)
+    result = {"index": i, "t": None if i is None else float(t[i])}
+    if args.json:
+        print(json.dumps(result))
+    elif i is None:
+        print(f"{args.forces}: no tap (threshold {args.threshold:g} N over {args.window} samples)")
+    else:
+        print(f"{args.forces}: tap at sample {i}, t = {t[i]:.4f} s")
+    return 0
+
+
+def _cmd_teach(args) -> int:
+    from .connect import connect
+    from .teach import record
+
+    if Path(args.output).suffix.lower() != ".txt":
+        raise UserError(f"-o {args.output}: recordings are saved as .txt (t and six joints per line)")
+    with connect(args.robot, profile=args.profile) as robot:
+        if robot.name == "sim":
+            from .sim import hand_guiding
+
+            robot.guide(*hand_guiding(args.seconds))
+        t, q = record(robot, args.seconds, args.output)
+    print(f"{args.output}: {t.size} samples, {t[-1]:.2f} s recorded on {args.robot}")
+    return 0
+
+
+def _cmd_replay(args) -> int:
+    from .connect import connect, parse_robot
+    from .teach import load_recording, prepare_replay
+
+    parse_robot(args.robot)
+    t, q = load_recording(args.recording)
+    tc, qc, _ = prepare_replay(t, q, args.profile, source=args.recording)
+    with connect(args.robot, profile=args.profile) as robot:
+        _governed(robot, robot.move_to_start, tc, qc)
+        stats = _governed(robot, robot.play, tc, qc, gain=args.gain)
+        robot.stop()
+    print(f"replayed {args.recording}: {stats.samples_sent} samples on {args.robot}, "
+          f"max tracking error {stats.max_tracking_error_rad:.4f} rad")
+    return 0

@@ -1,1 +1,28 @@
-"""Safety: lint every motion, a streaming governor, safe transitions, clean recordings."""
+"""Safety: lint every motion, a streaming governor, safe transitions, clean recordings.
+
+- :func:`lint` / :func:`lint_chunks` / :func:`lint_motif` → :class:`Report` of typed
+  :class:`Finding` s; :func:`enforce` applies a policy (``strict`` raises :class:`SafetyError`).
+- :class:`Profile` limits (:func:`get_profile`: ``"stage"`` default, ``"ur5e"``) and
+  the scene, :class:`Stage` (stand, floor, dancer zone).
+- :class:`Governor` checks each command before it is sent; :class:`GovernorFault`.
+- :func:`transition`, :func:`stop_ramp`: jerk-limited moves with ruckig.
+- :func:`clean_recording`: teach recordings made replayable.
+- :func:`peak_bounds`, :func:`readout`: the design notebook's live readout.
+
+Heavy work (ruckig, scipy) is imported where it is used.
+"""
+from .clean import clean, clean_recording
+from .findings import KINDS, Finding, Report, SafetyError, enforce
+from .governor import Governor, GovernorFault
+from .lint import Linter, lint, lint_chunks, lint_motif
+from .profiles import PROFILES, Profile, get_profile
+from .readout import peak_bounds, readout, readout_text, status
+from .stage import Box, Stage
+from .transitions import between_motifs, motif_state, move, stop_ramp, to_rest, transition
+
+__all__ = [
+    "Box", "Finding", "Governor", "GovernorFault", "KINDS", "Linter", "PROFILES", "Profile", "Report",
+    "SafetyError", "Stage", "between_motifs", "clean", "clean_recording", "enforce", "get_profile", "lint",
+    "lint_chunks", "lint_motif", "motif_state", "move", "peak_bounds", "readout", "readout_text", "status",
+    "stop_ramp", "to_rest", "transition",
+]

@@ -1,5 +1,135 @@
-"""Subcommands of this area (filled in as it is built)."""
+"""``breathless show | rehearse | notebook``: the show's subcommands.
+
+``breathless lint SHEET`` is the safety area's command; for a cue sheet it calls
+:func:`breathless_kit.show.compile.lint_sheet`.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import UserError
 
 
 def register(sub):
-    pass
+    p = sub.add_parser("show", help="the operator console: run a cue sheet on the robot (GO, hold, skip, goto, stop)")
+    p.add_argument("sheet", metavar="SHEET", help="a cue sheet: .xlsx, or a folder with the Material/Sequence CSVs")
+    p.add_argument("--robot", default="sim", help="sim (default) or ur:HOST")
+    p.add_argument("--profile", default="stage", help="safety profile (default stage)")
+    p.add_argument("--display", type=int, metavar="PORT", help="serve the dancer's cue display on PORT (0: any)")
+    p.add_argument("--display-host", default="127.0.0.1",
+                   help="address for the display (default 127.0.0.1; give the LAN address to show it on a tablet)")
+    p.add_argument("--osc", metavar="HOST:PORT", help="send the Lighting column's OSC messages there (QLab, Eos)")
+    p.add_argument("--auto", action="store_true", help="start without GO and run open cues for their planned length")
+    p.add_argument("--fast", action="store_true", help="with --robot sim: as fast as possible instead of real time")
+    p.add_argument("--state", metavar="STATE.json", help="state file (default out/show/<sheet>/state.json)")
+    p.add_argument("--log", metavar="LOG.jsonl", help="show log (default beside the state file)")
+    p.add_argument("--restart", action="store_true", help="forget the saved state and start from the top")
+    p.add_argument("--no-audio", action="store_true", help="do not play the Music column")
+    p.set_defaults(func=_cmd_show)
+
+    p = sub.add_parser("rehearse", help="the whole show on the simulated robot, with injected faults and crashes")
+    p.add_argument("sheet", metavar="SHEET")
+    p.add_argument("--fast", action="store_true", help="as fast as possible instead of real time")
+    p.add_argument("--faults", default="", metavar="KIND:N,…",
+                   help="protective_stop:N,disconnect:N,crash:N,timeout:N at random show times")
+    p.add_argument("--seed", type=int, default=0, help="seed for fault times and the simulated dancer")
+    p.add_argument("--report", metavar="R.json", help="write the rehearsal report here")
+    p.add_argument("--display", type=int, metavar="PORT", help="serve the cue display on PORT (127.0.0.1)")
+    p.add_argument("--osc", metavar="HOST:PORT", help="send lighting OSC messages there")
+    p.add_argument("--workdir", metavar="DIR", help="state and show log folder (default: a new temporary folder)")
+    p.set_defaults(func=_cmd_rehearse)
+
+    p = sub.add_parser("notebook", help="generate the live-show notebook (one cell per cue) from a cue sheet")
+    p.add_argument("sheet", metavar="SHEET")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.ipynb")
+    p.add_argument("--robot", default="sim", help="the robot the notebook drives (default sim; ur:HOST for the arm)")
+    p.set_defaults(func=_cmd_notebook)
+
+
+def _state_paths(args):
+    name = Path(args.sheet).stem.replace(" ", "_") or "show"
+    state = Path(args.state) if args.state else Path("out") / "show" / name / "state.json"
+    log = Path(args.log) if args.log else state.with_name("show.jsonl")
+    state.parent.mkdir(parents=True, exist_ok=True)
+    return state, log
+
+
+def _cmd_show(args) -> int:
+    from ..robot import connect, parse_robot
+    from .audio import Player
+    from .compile import compile_show
+    from .console import run_console
+    from .display import CueDisplay
+    from .lighting import Lighting
+    from .runner import Runner
+
+    parse_robot(args.robot)
+    lighting = Lighting(args.osc)
+    show = compile_show(args.sheet, profile=args.profile)
+    state, log = _state_paths(args)
+    if args.restart:
+        state.unlink(missing_ok=True)
+    s = show.summary()
+    print(f"{args.sheet}: {s['cues']} cues, {s['total']} planned, {s['breaks']} break(s); state {state}")
+    options = {"realtime": not args.fast} if args.robot.strip().lower() == "sim" else {}
+    if args.fast and not options:
+        raise UserError(f"--fast runs the simulated robot as fast as possible; it cannot speed up {args.robot}")
+    runner = Runner(show, lambda: connect(args.robot, profile=args.profile, **options), state, log, auto=args.auto,
+                    audio=Player(enabled=not args.no_audio), lighting=lighting, profile=args.profile)
+    display = CueDisplay(runner.status, host=args.display_host, port=args.display).start() \
+        if args.display is not None else None
+    try:
+        return run_console(runner, display=display)
+    finally:
+        runner.log.close()
+        runner.audio.close()
+        if display:
+            display.close()
+        if runner.robot is not None:
+            runner.robot.close()
+
+
+def _cmd_rehearse(args) -> int:
+    from .rehearse import rehearse
+
+    rep = rehearse(args.sheet, fast=args.fast, faults=args.faults, seed=args.seed, report=args.report,
+                   display=args.display, workdir=args.workdir, osc=args.osc)
+    keys = ("cues_total", "cues_completed", "show_duration_s", "faults_injected", "faults_recovered",
+            "max_resume_jump_rad", "lint_violations", "wall_s", "log")
+    print(json.dumps({k: rep[k] for k in keys}, indent=1))
+    ok = rep["finished"] and rep["cues_completed"] == rep["cues_total"] and \
+        all(v["injected"] == v["recovered"] for v in rep["faults_by_kind"].values())
+    return 0 if ok else 1
+
+
+def _cmd_notebook(args) -> int:
+    from ..robot import parse_robot
+    from .notebook import write_notebook
+
+    parse_robot(args.robot)
+    out = write_notebook(args.sheet, args.output, robot=args.robot)
+    print(f"{out}: live-show notebook for {args.sheet} (robot {args.robot})")
+    return 0
+
+
+def lint_sheet_cli(path, profile="stage", as_json=False) -> int:
+    """What ``breathless lint SHEET`` does for a cue sheet: print the findings, exit 0 clean / 1 findings."""
+    from .compile import lint_sheet
+
+    report = lint_sheet(path, profile=profile)
+    if as_json:
+        print(json.dumps(report.to_dict(), indent=1))
+    else:
+        s = report.summary
+        print(f"{path}: {s['cues']} cues, {s['total']} ({s['total_s']:.0f} s), {s['breaks']} break(s)")
+        for line in report.lines():
+            print(line)
+        if report.ok:
+            print(f"{path}: clean (warnings: {sum(1 for f in report.show_findings if f.severity == 'warning')})")
+    if not report.ok:
+        return 1
+    return 0
+
+
+__all__ = ["register", "lint_sheet_cli"]

@@ -1,5 +1,58 @@
-"""`breathless emulator` (filled in as it is built)."""
+"""`breathless emulator [--host 127.0.0.X] [--log EVENTS.jsonl]`: a UR controller emulator.
+
+Runs until SIGTERM or Ctrl-C. The ur_rtde client connects to HOST with no port
+arguments; give each emulator its own loopback address to run several at once.
+"""
+from __future__ import annotations
+
+import signal
+import threading
+
+from ...errors import UserError
 
 
 def register(sub):
-    pass
+    p = sub.add_parser("emulator", help="run a UR e-Series controller emulator (RTDE, dashboard, script ports)")
+    p.add_argument("--host", default="127.0.0.1", help="loopback address to listen on (default 127.0.0.1)")
+    p.add_argument("--log", help="append decoded commands and events to EVENTS.jsonl")
+    p.add_argument("--side-port", type=int, default=None,
+                   help="port of the fault-injection side channel on HOST (default 30999)")
+    p.set_defaults(func=_cmd_emulator)
+
+
+def run(host: str = "127.0.0.1", log=None, side_port=None, ready=None) -> int:
+    """Serve until SIGTERM/SIGINT; ``ready()`` is called once every port listens."""
+    from .server import SIDE_PORT, Emulator
+
+    if not host.startswith("127."):
+        raise UserError(f"--host {host}: the emulator listens on loopback addresses only (127.0.0.X)")
+    try:
+        emulator = Emulator(host, log, side_port or SIDE_PORT)
+    except OSError as e:
+        raise UserError(f"--log {log}: cannot write the event log ({e.strerror}); give a file in an "
+                        "existing folder") from None
+    try:
+        emulator.start()
+    except OSError as e:
+        raise UserError(f"--host {host}: cannot listen ({e.strerror}); another emulator or controller "
+                        "may use this address: pick another 127.0.0.X") from None
+    done = threading.Event()
+    previous = {s: signal.signal(s, lambda *_: done.set()) for s in (signal.SIGTERM, signal.SIGINT)}
+    if ready:
+        ready()
+    try:
+        while not done.wait(0.5):
+            pass
+    finally:
+        emulator.shutdown()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    return 0
+
+
+def _cmd_emulator(args) -> int:
+    def ready():
+        print(f"emulator on {args.host}: RTDE 30004, dashboard 29999, scripts 30001-30003 "
+              "(SIGTERM or Ctrl-C ends)", flush=True)
+
+    return run(args.host, args.log, args.side_port, ready=ready)

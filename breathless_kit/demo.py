@@ -1,0 +1,133 @@
+"""``make demo`` / ``breathless demo``: a headless gallery of the motif library.
+
+:func:`run_demo` samples every motif in a folder and writes ``out/demo/index.html``:
+per motif an offline 3D preview (``<name>/preview.html``, opens from ``file://``), a
+PNG of its joint curves and its peak readout against the stage profile.
+
+Other areas add their own sections through :data:`DEMO_SECTIONS`: each entry names
+``"module:function"``; when the module exists, ``function(out_dir)`` is called with the
+output folder (a ``Path``; write any files there and link them relatively) — and with
+``motifs=`` (``dict`` stem → :class:`~breathless_kit.motif.Motif`, already loaded) if
+the function has a ``motifs`` parameter — and returns an HTML fragment (or ``None``). A module that does not exist
+yet is skipped; an error inside one is reported in its section, not hidden.
+"""
+from __future__ import annotations
+
+import html
+import importlib
+import time
+from pathlib import Path
+
+DEMO_SECTIONS = [
+    "breathless_kit.safety.report:demo_section",
+    "breathless_kit.show.rehearse:demo_section",
+]
+"""Hooks called after the gallery, in order: ``"module:function"`` (see the module doc)."""
+
+
+def _load_section(spec: str):
+    module_name, _, func_name = spec.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as e:
+        if e.name and module_name.startswith(e.name):
+            return None  # that area has not built its section yet
+        raise
+    return getattr(module, func_name, None)
+
+
+def _call_section(func, out_dir: Path, motifs: dict):
+    import inspect
+
+    try:
+        wants_motifs = "motifs" in inspect.signature(func).parameters
+    except (TypeError, ValueError):
+        wants_motifs = False
+    return func(out_dir, motifs=motifs) if wants_motifs else func(out_dir)
+
+
+def _sections(out_dir: Path, motifs: dict, specs) -> list[str]:
+    out = []
+    for spec in specs:
+        t0 = time.perf_counter()
+        try:
+            func = _load_section(spec)
+            fragment = _call_section(func, out_dir, motifs) if func is not None else None
+        except Exception as e:  # a broken section must not hide the gallery
+            fragment = f"<p class=error>{html.escape(spec)} failed: {html.escape(repr(e))}</p>"
+        if fragment:
+            took = f'<p class="meta">({html.escape(spec)}: {time.perf_counter() - t0:.1f} s)</p>'
+            out.append(f'<section class="extra">{fragment}{took}</section>')
+    return out
+
+
+def _card(stem: str, motif, status: str, peaks: str) -> str:
+    desc = html.escape(motif.description or "")
+    return f"""<div class="card">
+<h2>{html.escape(motif.name)}</h2>
+<p class="meta">{motif.duration:g} s · facing {html.escape(motif.facing_label or f"{motif.facing:.2f} rad")}
+ · <span class="{status}">● {status}</span></p>
+<p>{desc}</p>
+<a href="{stem}/preview.html"><img src="{stem}/joints.png" alt="joint curves of {html.escape(motif.name)}"></a>
+<p><a href="{stem}/preview.html">3D preview</a> · {peaks}</p>
+</div>"""
+
+
+_STYLE = """body {font-family: sans-serif; margin: 2em; background: #faf9f7; color: #222}
+.grid {display: grid; grid-template-columns: repeat(auto-fill, minmax(420px, 1fr)); gap: 1.2em}
+.card {background: white; border: 1px solid #ddd; border-radius: 6px; padding: 0.8em}
+.card img {width: 100%} .meta {color: #666; font-size: 90%}
+.green {color: #2e7d32} .amber {color: #ef8f00} .red {color: #c62828} .error {color: #c62828}
+section.extra {margin-top: 2em}"""
+
+
+def run_demo(motif_dir="motifs", out_dir="out/demo", *, rate: float = 500.0, sections=None,
+             detail: float = 0.004) -> Path:
+    """Write the gallery of every motif in ``motif_dir`` to ``out_dir``; returns ``index.html``.
+
+    Each motif is sampled at ``rate`` Hz (the controller's 500 by default); its preview
+    animates the samples at 30 fps. ``sections`` overrides :data:`DEMO_SECTIONS`.
+    Raises :class:`~breathless_kit.errors.MotifError` (exit 2) naming every bad file.
+    """
+    from . import design
+    from .errors import UserError
+    from .motif import load_motifs
+    from .preview.plot import save_joint_plot
+    from .preview.scene import preview
+
+    motif_dir, out_dir = Path(motif_dir), Path(out_dir)
+    motifs = load_motifs(motif_dir)
+    if not motifs:
+        raise UserError(f"{motif_dir}: no motif files (*.yaml) to show")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    limits = design.readout_limits("stage")
+    cards = []
+    t0 = time.perf_counter()
+    for stem, motif in motifs.items():
+        t, q = motif.sample(rate)
+        folder = out_dir / stem
+        preview(t, q, folder / "preview.html", detail=detail)
+        save_joint_plot(t, q, folder / "joints.png", title=f"{motif.name} ({motif.duration:g} s)")
+        rows = design.readout(motif, t[:: max(1, int(rate // 100))], limits)
+        worst = max((r.status for r in rows), key=["green", "amber", "red"].index)
+        v = max(rows, key=lambda r: r.bound_velocity / r.velocity_limit)
+        peaks = f"peak |v| {v.bound_velocity:.2f} rad/s on {v.joint} (limit {v.velocity_limit:g})"
+        cards.append(_card(stem, motif, worst, peaks))
+    elapsed = time.perf_counter() - t0
+    extra = _sections(out_dir, motifs, DEMO_SECTIONS if sections is None else sections)
+    page = f"""<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>breathless-kit demo</title><style>{_STYLE}</style></head>
+<body>
+<h1>breathless-kit: the motif library</h1>
+<p>{len(motifs)} motifs from <code>{html.escape(motif_dir.name)}/</code>, sampled at {rate:g} Hz.
+Click a plot for its 3D preview (offline; drag to orbit). Peaks are judged against the
+stage safety profile. Gallery built in {elapsed:.1f} s.</p>
+<div class="grid">
+{chr(10).join(cards)}
+</div>
+{chr(10).join(extra)}
+</body></html>
+"""
+    index = out_dir / "index.html"
+    index.write_text(page, encoding="utf-8")
+    return index

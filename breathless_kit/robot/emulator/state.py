@@ -1,0 +1,410 @@
+"""The emulated UR5e controller: registers, the control script's loop, the arm at 500 Hz.
+
+:class:`Controller` is plain data plus :meth:`Controller.step` (advance one period
+of ``dt`` = 0.002 s). It is not thread-safe by itself: the server holds
+``controller.lock`` around every call. Joint arrays are shape (6,) in rad, rad/s.
+
+The control script (``rtde_control``) is emulated the way the uploaded program
+runs: once per period it reads the command register; real-time commands are
+applied at once with the status register left at 1 (ready); any other command
+runs once, sets the status to 2 (done) when finished — a blocking moveJ or a
+stop only when the arm has arrived or stopped — and waits for command 0 to set
+the status back to 1.
+
+Limits as on the controller: a joint beyond ±2π or a commanded speed above
+π rad/s raises a protective stop.
+"""
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from ... import ur5e
+from . import motion
+from .script import REALTIME, STOP_SCRIPT, Program, command_name, decode_args
+
+DT = 0.002
+N_REGISTERS = 48
+
+# runtime_state
+STOPPING, STOPPED, PLAYING = 0, 1, 2
+# robot_mode
+POWER_OFF, IDLE, RUNNING = 3, 5, 7
+# safety_mode
+NORMAL, PROTECTIVE_STOP, ROBOT_EMERGENCY_STOP = 1, 3, 7
+SAFETY_BITS = {NORMAL: 1 << 0, PROTECTIVE_STOP: 1 << 2, ROBOT_EMERGENCY_STOP: 1 << 7}
+ROBOT_MODE_NAMES = {POWER_OFF: "POWER_OFF", IDLE: "IDLE", RUNNING: "RUNNING"}
+SAFETY_NAMES = {NORMAL: "NORMAL", PROTECTIVE_STOP: "PROTECTIVE_STOP",
+                ROBOT_EMERGENCY_STOP: "ROBOT_EMERGENCY_STOP"}
+
+PROTECTIVE_DECELERATION = 20.0  # rad/s² on the fastest joint
+FT_BIAS = np.array([1.5, -0.8, 2.0, 0.05, -0.02, 0.01])  # N, Nm: what zeroFtSensor removes
+
+
+class Controller:
+    """State of one emulated controller. ``on_event(dict)`` receives what should be logged."""
+
+    def __init__(self, q0=None, dt: float = DT, seed: int = 0, ft_noise: float = 0.2, on_event=None):
+        self.lock = threading.RLock()
+        self.dt = dt
+        self.ticks = 0
+        self.q = np.array(ur5e.HOME if q0 is None else q0, float)
+        self.qd = np.zeros(6)
+        self.qdd = np.zeros(6)
+        self.q_target = self.q.copy()
+        self.in_int = [0] * N_REGISTERS
+        self.in_double = [0.0] * N_REGISTERS
+        self.out_int = [0] * N_REGISTERS
+        self.out_double = [0.0] * N_REGISTERS
+        self.runtime_state = STOPPED
+        self.robot_mode = RUNNING
+        self.safety_mode = NORMAL
+        self.remote_control = True  # the teach pendant's remote/local switch
+        self.program: Program | None = None
+        self.mode = "idle"  # idle | move | servo | speed | stop | teach | force
+        self.move: motion.MoveJ | None = None
+        self.move_t = 0.0
+        self.move_async = False
+        self.blocking = False  # a command waits for its motion before reporting done
+        self.executing = False
+        self.servo = {"q": self.q.copy(), "fresh": False, "ff": np.zeros(6), "tau": 0.1}
+        self.servo_packages = 0  # servoJ data packages received since the script last read one
+        self.speed_target = np.zeros(6)
+        self.speed_accel = 0.5
+        self.stop_rate = 2.0
+        self.in_force_mode = False
+        self.damping = 0.025
+        self.async_count = 0
+        self.async_op = 0
+        self.external_wrench = np.zeros(6)
+        self.push_until = -1.0
+        self.guide_qd = np.zeros(6)
+        self.guide_until = -1.0
+        self.ft_zero = np.zeros(6)
+        self.ft_noise = ft_noise
+        self.rng = np.random.default_rng(seed)
+        self.on_event = on_event or (lambda event: None)
+        self.counts: dict[str, int] = {}
+        self._pose_key, self._pose = None, ()
+
+    # ----- time and registers ------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Controller time (s) since start."""
+        return self.ticks * self.dt
+
+    @property
+    def offset(self) -> int:
+        return self.program.int_offset if self.program else 0
+
+    @property
+    def float_offset(self) -> int:
+        return self.program.float_offset if self.program else 0
+
+    def read_int(self, i: int) -> int:
+        return self.in_int[i + self.offset]
+
+    def read_double(self, i: int) -> float:
+        return self.in_double[i + self.float_offset]
+
+    def _write_int(self, i: int, value: int):
+        self.out_int[i + self.offset] = int(value)
+
+    def decode_command(self, ints=None, doubles=None) -> tuple[int, str, dict]:
+        """The command now in the input registers: (id, name, args)."""
+        cmd = self.read_int(0)
+        rel_i = _Shifted(self.in_int if ints is None else ints, self.offset)
+        rel_d = _Shifted(self.in_double if doubles is None else doubles, self.float_offset)
+        return cmd, command_name(cmd), decode_args(cmd, rel_i, rel_d)
+
+    # ----- programs and dashboard ------------------------------------------------
+    def load_program(self, program: Program):
+        """A program arrived on a script port: the rtde_control script starts playing."""
+        self.program = program
+        if not program.is_rtde_control:
+            return
+        if self.safety_mode != NORMAL or self.robot_mode != RUNNING:
+            self.on_event({"kind": "script", "name": "refused",
+                           "args": {"reason": f"robot {ROBOT_MODE_NAMES.get(self.robot_mode)}, "
+                                              f"safety {SAFETY_NAMES.get(self.safety_mode)}"}})
+            return
+        self.runtime_state = PLAYING
+        self.executing = False
+        self.blocking = False
+        self._signal_async(-1)
+        self._write_int(0, 1)
+
+    def play(self) -> bool:
+        """Dashboard ``play``: restart the last program; False if none or not allowed."""
+        if self.program is None or self.safety_mode != NORMAL or self.robot_mode != RUNNING:
+            return False
+        self.load_program(self.program)
+        return self.runtime_state == PLAYING
+
+    def stop_program(self):
+        """Dashboard ``stop`` or command 255: the program ends, the arm brakes."""
+        self.runtime_state = STOPPED
+        self.executing = False
+        self.blocking = False
+        self.in_force_mode = False
+        if self.mode not in ("idle", "stop"):
+            self._begin_stop(PROTECTIVE_DECELERATION / 4)
+
+    def power_on(self):
+        if self.safety_mode != ROBOT_EMERGENCY_STOP and self.robot_mode == POWER_OFF:
+            self.robot_mode = IDLE
+
+    def brake_release(self):
+        if self.safety_mode != ROBOT_EMERGENCY_STOP and self.robot_mode in (POWER_OFF, IDLE):
+            self.robot_mode = RUNNING
+
+    def power_off(self):
+        self.stop_program()
+        self.robot_mode = POWER_OFF
+        self.mode, self.qd = "idle", np.zeros(6)
+
+    # ----- faults ------------------------------------------------------------------
+    def protective_stop(self, reason: str = "injected"):
+        if self.safety_mode == NORMAL:
+            self.safety_mode = PROTECTIVE_STOP
+            self.on_event({"kind": "fault", "name": "protective_stop", "args": {"reason": reason}})
+        self.stop_program()
+        self._begin_stop(PROTECTIVE_DECELERATION)
+
+    def emergency_stop(self):
+        self.safety_mode = ROBOT_EMERGENCY_STOP
+        self.on_event({"kind": "fault", "name": "emergency_stop", "args": {}})
+        self.stop_program()
+        self.mode, self.qd, self.qdd = "idle", np.zeros(6), np.zeros(6)
+        self.robot_mode = POWER_OFF
+
+    def unlock_protective_stop(self) -> bool:
+        if self.safety_mode != PROTECTIVE_STOP:
+            return False
+        self.safety_mode = NORMAL
+        return True
+
+    def clear(self):
+        """Release every fault (the side channel's ``clear``): normal, powered, brakes off,
+        in remote control."""
+        self.safety_mode = NORMAL
+        self.robot_mode = RUNNING
+        self.remote_control = True
+
+    def push(self, wrench, seconds: float):
+        """An external wrench (6,) in N/Nm on the tool for ``seconds``."""
+        self.external_wrench = np.asarray(wrench, float).reshape(6)
+        self.push_until = self.time + float(seconds)
+
+    def guide(self, qd, seconds: float):
+        """Hand-guiding: joint speeds (6,) rad/s applied in teach or force mode for ``seconds``."""
+        self.guide_qd = np.asarray(qd, float).reshape(6)
+        self.guide_until = self.time + float(seconds)
+
+    # ----- the script loop -------------------------------------------------------------
+    def _signal_async(self, value: int):
+        self.async_count = (self.async_count + 1) % 128
+        if value == 0:
+            self.async_op = (self.async_op + 1) % 128
+        reg = self.async_count * 65536 + self.async_op * 16777216
+        if value >= 0:
+            reg += min(value, 32767) + 32768
+        self._write_int(2, reg)
+
+    def _script_tick(self):
+        if self.runtime_state != PLAYING:
+            return
+        if self.blocking:
+            if self.mode in ("idle", "teach", "force"):
+                self.blocking = False
+                self._write_int(0, 2)
+            return
+        cmd = self.read_int(0)
+        if cmd in REALTIME:
+            self._process(cmd)
+            self._write_int(0, 1)
+        elif cmd == 0:
+            self.executing = False
+            self._write_int(0, 1)
+        else:
+            if not self.executing:
+                self._process(cmd)
+                if cmd == STOP_SCRIPT:
+                    return
+                if not self.blocking:
+                    self._write_int(0, 2)
+            self.executing = True
+
+    def _process(self, cmd: int):
+        self.counts[command_name(cmd)] = self.counts.get(command_name(cmd), 0) + 1
+        _, _, args = self.decode_command()
+        if cmd == 1:  # moveJ
+            self._stop_async_move()
+            self.move = motion.MoveJ(self.q.copy(), args["q"], args["speed"], args["acceleration"])
+            self.move_t, self.mode = 0.0, "move"
+            self.move_async = args["async"] == 1
+            if self.move_async:
+                self._signal_async(0)
+            else:
+                self.blocking = True
+            self._check_limits(np.asarray(args["q"]), "moveJ target")
+        elif cmd == 6:  # forceMode
+            self.in_force_mode = True
+            self.mode = "force"
+        elif cmd == 7:  # forceModeStop
+            self.in_force_mode = False
+            self._begin_stop(10.0)
+            self.blocking = True
+        elif cmd == 8:  # zeroFtSensor
+            self.ft_zero = self._raw_wrench(noise=False)
+        elif cmd == 9:  # speedJ
+            self.mode = "speed"
+            self.speed_target = np.asarray(args["qd"], float)
+            self.speed_accel = args["acceleration"]
+        elif cmd == 11:  # servoJ
+            s = self.servo
+            q_cmd = np.asarray(args["q"], float)
+            if self.mode != "servo":
+                self.mode, s["q"] = "servo", self.q.copy()
+            # the command's own speed: each target is ``time`` after the one before, and
+            # ``servo_packages`` targets arrived since the last read (late or bunched packets
+            # do not change it); an unchanged register re-read each period is no new target
+            if np.any(q_cmd != s["q"]):
+                period = max(args["time"], self.dt) * max(1, self.servo_packages)
+                s["ff"], s["fresh"] = (q_cmd - s["q"]) / period, True
+                s["q"] = q_cmd
+            self.servo_packages = 0
+            s["tau"] = motion.servo_time_constant(args["lookahead_time"], args["gain"])
+        elif cmd in (15, 16, 33, 34):  # speedStop, servoStop, stopL, stopJ
+            self._stop_async_move()
+            self._begin_stop(args["deceleration"])
+            self.blocking = not (cmd in (33, 34) and args.get("async") == 1)
+        elif cmd == 18:  # teachMode
+            self.mode = "teach"
+        elif cmd == 19:  # endTeachMode: brake whatever the hand left moving
+            self._begin_stop(PROTECTIVE_DECELERATION)
+        elif cmd == 20:  # forceModeSetDamping
+            self.damping = min(max(args["damping"], 0.0), 1.0)
+        elif cmd == STOP_SCRIPT:
+            self.stop_program()
+
+    def _stop_async_move(self):
+        if self.mode == "move" and self.move_async:
+            self._signal_async(-1)
+        self.move_async = False
+
+    def _begin_stop(self, rate: float):
+        self.stop_rate = max(float(rate), 0.01)
+        self.mode = "stop"
+
+    # ----- the arm -------------------------------------------------------------------------
+    def _raw_wrench(self, noise: bool = True) -> np.ndarray:
+        w = FT_BIAS.copy()
+        if self.time < self.push_until:
+            w += self.external_wrench
+        if noise and self.ft_noise > 0:
+            w += self.rng.normal(0.0, self.ft_noise, 6) * np.array([1, 1, 1, 0.02, 0.02, 0.02])
+        return w
+
+    def _check_limits(self, q, what: str) -> bool:
+        bad = np.abs(q) > ur5e.POSITION_LIMIT + 1e-9
+        if np.any(bad):
+            j = int(np.argmax(bad))
+            self.protective_stop(f"{what}: {ur5e.JOINT_NAMES[j]} at {q[j]:.3f} rad beyond ±2π")
+            return False
+        return True
+
+    def step(self):
+        """Advance one period: the script reads its registers, then the arm moves."""
+        self.ticks += 1
+        self._script_tick()
+        dt, qd_prev = self.dt, self.qd
+        mode = self.mode
+        if mode == "move":
+            self.move_t += dt
+            q, qd, _ = self.move.at(self.move_t)
+            self.q_target = self.move.q1
+            if self.move_t >= self.move.duration:
+                self.mode = "idle"
+                if self.move_async:
+                    self.move_async = False
+                    self._signal_async(-1)
+            self.q, self.qd = q, qd
+        elif mode == "servo":
+            s = self.servo
+            ff = s["ff"] if s["fresh"] else np.zeros(6)
+            s["fresh"] = False
+            # the pull acts on the error left before this command's own step (no overshoot)
+            self.q_target = s["q"]
+            if np.any(np.abs(ff) > ur5e.VELOCITY_LIMIT * 1.02):
+                j = int(np.argmax(np.abs(ff)))
+                self.protective_stop(f"servoJ: the targets ask {ur5e.JOINT_NAMES[j]} for "
+                                     f"{abs(ff[j]):.2f} rad/s, above π rad/s")
+                return
+            qd = motion.servo_velocity(self.q, s["q"] - ff * dt, ff, s["tau"])
+            self.qd = np.clip(qd, -ur5e.VELOCITY_LIMIT, ur5e.VELOCITY_LIMIT)
+            self.q = self.q + self.qd * dt
+        elif mode == "speed":
+            self.qd = np.clip(motion.accelerate_towards(self.qd, self.speed_target, self.speed_accel, dt),
+                              -ur5e.VELOCITY_LIMIT, ur5e.VELOCITY_LIMIT)
+            self.q = self.q + self.qd * dt
+        elif mode == "stop":
+            self.qd = motion.decelerate(self.qd, self.stop_rate, dt)
+            self.q = self.q + self.qd * dt
+            if not np.any(self.qd):
+                self.mode = "idle"
+        elif mode in ("teach", "force"):
+            guided = self.time < self.guide_until
+            qd = self.guide_qd if guided else np.zeros(6)
+            if mode == "force":
+                qd = qd * (1.0 - self.damping)
+            self.qd = qd
+            self.q = self.q + qd * dt
+        else:
+            self.qd = np.zeros(6)
+        if mode not in ("move", "servo"):
+            self.q_target = self.q
+        self.qdd = (self.qd - qd_prev) / dt
+        if mode != "idle":
+            self._check_limits(self.q, "joint position")
+
+    # ----- what RTDE sends --------------------------------------------------------------
+    def snapshot(self) -> dict:
+        """Output variables by RTDE name, each a tuple of its values."""
+        key = self.q.tobytes()
+        if key != self._pose_key:  # forward kinematics only when the arm moved
+            self._pose_key, self._pose = key, motion.tcp_pose_of(self.q)
+        pose = self._pose
+        raw = self._raw_wrench()
+        force = tuple(raw - self.ft_zero)
+        playing = self.runtime_state == PLAYING
+        powered = self.robot_mode != POWER_OFF
+        return {
+            "timestamp": (self.time,),
+            "actual_q": tuple(self.q), "actual_qd": tuple(self.qd), "actual_qdd": tuple(self.qdd),
+            "target_q": tuple(self.q_target), "target_qd": tuple(self.qd), "target_qdd": tuple(self.qdd),
+            "actual_TCP_pose": pose, "target_TCP_pose": pose,
+            "actual_TCP_force": force, "ft_raw_wrench": tuple(raw),
+            "joint_temperatures": (32.0,) * 6, "actual_joint_voltage": (48.0,) * 6,
+            "robot_mode": (self.robot_mode,), "safety_mode": (self.safety_mode,),
+            "safety_status": (self.safety_mode,),
+            "joint_mode": (253 if powered else 236,) * 6,
+            "runtime_state": (self.runtime_state,),
+            "robot_status_bits": ((1 if powered else 0) | (2 if playing else 0),),
+            "safety_status_bits": (SAFETY_BITS.get(self.safety_mode, 0),),
+            "speed_scaling": (1.0,), "target_speed_fraction": (1.0,),
+            "actual_main_voltage": (48.0,), "actual_robot_voltage": (48.0 if powered else 0.0,),
+            "actual_tool_accelerometer": (0.0, 0.0, 9.81),
+            "tcp_force_scalar": (float(np.linalg.norm(force[:3])),),
+        }
+
+
+class _Shifted:
+    """Register list read by relative index (the script's offset added)."""
+
+    def __init__(self, regs, offset):
+        self.regs, self.offset = regs, offset
+
+    def __getitem__(self, i):
+        return self.regs[i + self.offset]

@@ -1,0 +1,135 @@
+"""Recovery of a UR controller after a protective stop, a stall or a dropped link.
+
+The steps, each logged (``robot.log``) and returned:
+
+1. wait until the controller answers RTDE again with data (the probe, up to
+   ``timeout`` s) — ur_rtde's ``disconnect()`` and constructors block on a stalled one;
+2. if the link is dead or stale: ``disconnect()`` the old interfaces (kept alive
+   afterwards: their destructors can block) and open a fresh receive interface —
+   never ``reconnect()`` while the client believes it is connected;
+3. dashboard ``unlock protective stop`` (repeated: the controller refuses it for a
+   moment after the stop), then ``close safety popup``;
+4. the control script: re-upload it (``reuploadScript``) on a live control interface,
+   or open a fresh control interface, whose constructor uploads it;
+5. ``servoStop`` (the next servoJ starts from where the arm is, not from a stale target),
+   check the state, reset the governor. Resuming goes through ``robot.move_to`` (a safe
+   transition from wherever the arm stopped).
+"""
+from __future__ import annotations
+
+import time
+
+from .base import ConnectionLost, EmergencyStop, NotAnswering, ProtectiveStop, RobotTimeout
+from .probe import probe, probe_rtde
+
+
+def _disconnect(obj):
+    from .ur import _RETIRED
+
+    if obj is None:
+        return
+    try:
+        obj.disconnect()
+    except RuntimeError:
+        pass
+    _RETIRED.append(obj)
+
+
+def _live(robot) -> bool:
+    """Both interfaces connected and the data fresh."""
+    if robot.c is None or robot.r is None or not (robot.c.isConnected() and robot.r.isConnected()):
+        return False
+    try:
+        robot._fresh()
+        time.sleep(0.02)
+        robot._fresh()
+    except RobotTimeout:
+        return False
+    return True
+
+
+def recover_ur(robot, timeout: float = 6.0) -> list[str]:
+    """Recover ``robot`` (a :class:`~breathless_kit.robot.ur.URRobot`); returns the steps taken."""
+    from .ur import _rtde
+
+    _, _, dashboard_client = _rtde()
+    steps = []
+
+    def step(s):
+        steps.append(s)
+        robot.note(f"recover: {s}")
+
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            probe_rtde(robot.host, min(1.0, robot.probe_timeout))
+            break
+        except NotAnswering as e:
+            if time.monotonic() > deadline:
+                raise RobotTimeout(f"{robot.host}: still not answering after {timeout:g} s ({e}); "
+                                   "try recover() again later") from None
+            time.sleep(0.1)
+    step("controller answers RTDE")
+
+    live = _live(robot)
+    if not live:
+        _disconnect(robot.c)
+        _disconnect(robot.r)
+        robot.c = None
+        robot.r = None
+        step("disconnect()")
+        robot._open_receive()
+        step("fresh RTDE receive interface")
+
+    def dash(command: str, call):
+        for attempt in (0, 1):
+            try:
+                if robot.dash is None or not robot.dash.isConnected() or attempt:
+                    if robot.dash is not None:
+                        try:
+                            robot.dash.disconnect()
+                        except RuntimeError:
+                            pass
+                    probe(robot.host, robot.probe_timeout)
+                    robot.dash = dashboard_client.DashboardClient(robot.host)
+                    robot.dash.connect()
+                    step("dashboard reconnected")
+                call(robot.dash)
+                step(f"dashboard: {command}")
+                return
+            except RuntimeError as e:
+                if attempt:
+                    raise ConnectionLost(f"{robot.host}: the dashboard server does not answer {command!r} "
+                                         f"({e}); check the controller") from None
+
+    time.sleep(0.01)             # a fresh sample, not the one from before the fault
+    r = robot.r
+    if r.isEmergencyStopped():
+        raise EmergencyStop(f"{robot.host}: emergency stop pressed; release it on the pendant, then recover()")
+    while r.isProtectiveStopped():
+        dash("unlock protective stop", lambda d: d.unlockProtectiveStop())
+        settle = time.monotonic() + 0.5
+        while r.isProtectiveStopped() and time.monotonic() < settle:
+            time.sleep(0.01)
+        if time.monotonic() > deadline + 6.0:
+            raise ProtectiveStop(f"{robot.host}: the protective stop does not release; check the arm and "
+                                 "the pendant, then recover() again")
+    dash("close safety popup", lambda d: d.closeSafetyPopup())
+
+    if robot.c is not None and robot.c.isConnected():
+        if not robot.c.isProgramRunning():
+            if robot.c.reuploadScript():
+                step("re-uploaded the control script")
+            else:
+                _disconnect(robot.c)
+                robot.c = None
+                step("disconnect() (control)")
+    if robot.c is None:
+        robot._open_control()
+        step("fresh RTDE control interface (control script uploaded)")
+    robot.c.servoStop(4.0)       # leave servo mode: the next stream starts from the arm, not an old target
+    step("servoStop")
+    robot._gov = robot._hist = None
+    robot._check()
+    step("ready")
+    return steps

@@ -1,0 +1,448 @@
+"""The simulated UR5e: ``connect("sim")``. Kinematic, deterministic for a seed, fast.
+
+The model, per 2 ms controller step:
+
+- **servo tracking** — servoJ targets are followed with the command's own speed plus a
+  pull on the error left with time constant ``tau = lookahead · 300 / gain`` s (0.06 s at
+  the performance's 0.2 s / 1000), the law the controller emulator uses too;
+- **limits** — |q| beyond ±2π or |q̇| beyond π rad/s puts the controller in protective
+  stop, as the real one would: the arm halts and :class:`ProtectiveStop` is raised until
+  :meth:`SimRobot.recover`;
+- **force sensor** — a slowly drifting bias, Gaussian noise (``force_noise`` N), plus
+  scripted :meth:`~SimRobot.push` and :meth:`~SimRobot.bump` events (controller time);
+- **hand-guiding** — in :meth:`~SimRobot.teach` the arm follows a scripted gesture
+  (:meth:`~SimRobot.guide`), shifted to start where the arm is;
+- **faults** — :meth:`~SimRobot.inject` ``"protective_stop"``, ``"emergency_stop"``,
+  ``"disconnect"`` or ``"timeout"`` at a controller time (an emergency stop needs
+  :meth:`~SimRobot.release_emergency_stop` by a person before ``recover()``).
+
+``realtime=False`` (default) runs as fast as numpy allows, in vectorised blocks through
+the governor's ``check_chunk``; ``realtime=True`` paces the controller clock to the wall.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .. import ur5e
+from .base import (DT, ROBOT_MODE_RUNNING, SAFETY_MODE_EMERGENCY_STOP, SAFETY_MODE_NORMAL,
+                   SAFETY_MODE_PROTECTIVE_STOP, ConnectionLost, EmergencyStop, ProtectiveStop, Robot, RobotState,
+                   RobotTimeout, StreamStats, TapEvent, stop_requested, wall_sleep_until)
+from .tap import TapDetector, bump_profile, push_profile
+
+FAULT_KINDS = ("protective_stop", "emergency_stop", "disconnect", "timeout")
+BLOCK = 5000          # samples per vectorised block in fast mode (10 s)
+REALTIME_BLOCK = 10   # samples per block when paced to the wall clock (20 ms)
+COMPLIANCE = np.array([[0, 4, 0], [0, 0, -4], [3, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0]]) * 1e-3
+"""Force mode: joint acceleration (rad/s²) per N of (fx, fy, fz), a crude stand-in."""
+
+
+def servo_tau(lookahead: float, gain: float) -> float:
+    """Time constant (s) of the servoJ error pull (as the emulator: lookahead · 300 / gain)."""
+    return float(np.clip(lookahead * 300.0 / gain, 0.004, 0.5))
+
+
+def servo_filter(q_cmd: np.ndarray, q0: np.ndarray, cmd0: np.ndarray, tau: float, dt: float = DT) -> np.ndarray:
+    """The servoJ tracking law over a block, in closed form (no Python loop).
+
+    Each step the joints move by the command's own step plus a pull, with time constant
+    τ, on the error left before that step:
+    ``q̇[k] = (u[k] − u[k−1]) / dt + (u[k−1] − q[k−1]) / τ``. The error e = u − q then
+    decays geometrically, ``e[k] = (1 − dt/τ) e[k−1]``, whatever the commands do.
+
+    q_cmd : (N, 6) rad targets u; q0 : (6,) rad joints before them; cmd0 : (6,) the target
+    before them. Returns q : (N, 6) rad.
+    """
+    q_cmd = np.asarray(q_cmd, dtype=float)
+    decay = (1.0 - dt / tau) ** np.arange(1, len(q_cmd) + 1)
+    return q_cmd - decay[:, None] * (np.asarray(cmd0, dtype=float) - np.asarray(q0, dtype=float))[None, :]
+
+
+def hand_guiding(seconds: float = 8.0, seed: int = 0, amplitude: float = 0.35) -> tuple[np.ndarray, np.ndarray]:
+    """A scripted gesture for teach mode: (t (N,), dq (N, 6)) rad offsets from the start pose.
+
+    Slow sweeps (0.1–0.4 Hz) on the big joints with a smooth fade in and out, a 6–9 Hz
+    hand tremor of a few milliradians, and a hold at the start and the end.
+    """
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, seconds + DT / 2, DT)
+    env = np.clip(np.minimum(t - 0.5, seconds - 0.5 - t) / 1.0, 0, 1)
+    env = env * env * (3 - 2 * env)
+    scale = amplitude * np.array([1.0, 0.6, 0.8, 0.7, 0.5, 0.8])
+    dq = np.zeros((t.size, 6))
+    for j in range(6):
+        for _ in range(2):
+            f = rng.uniform(0.1, 0.4)
+            dq[:, j] += scale[j] / 2 * np.sin(2 * np.pi * f * t + rng.uniform(0, 2 * np.pi))
+        dq[:, j] += 0.002 * np.sin(2 * np.pi * rng.uniform(6, 9) * t)
+    dq = env[:, None] * dq
+    return t, dq - dq[0]
+
+
+class SimRobot(Robot):
+    """A simulated UR5e behind the :class:`~breathless_kit.robot.base.Robot` interface."""
+
+    name = "sim"
+
+    def __init__(self, profile="stage", q0=None, realtime: bool = False, seed: int = 0, force_noise: float = 0.5):
+        super().__init__(profile)
+        self.realtime = bool(realtime)
+        self.rng = np.random.default_rng(seed)
+        self.force_noise = float(force_noise)
+        self.time = 0.0
+        self.q = np.array(ur5e.HOME if q0 is None else q0, dtype=float).reshape(6)
+        self.qd = np.zeros(6)
+        self.cmd = self.q.copy()          # last servo target (the controller's target_q)
+        self.cmd_hist = np.tile(self.q, (3, 1))
+        self.tau = servo_tau(0.2, 1000)
+        self.safety_mode = SAFETY_MODE_NORMAL
+        self.link = "ok"                  # ok | disconnect | timeout
+        self.faults: list[tuple[float, str]] = []
+        self.events: list[tuple[float, float, np.ndarray]] = []   # (start, end, (N,)->(N,3))
+        self.gesture = None
+        self.ft_zero = np.zeros(3)
+        self.bias = self.rng.normal(0, 3.0, 3)
+        self.damping_log: list[tuple[float, float]] = []
+        self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
+        self._gov = None
+        self._anchor = None               # (wall, controller time) pairing for realtime pacing
+
+    # -- scripting ----------------------------------------------------------------------
+    def inject(self, kind: str, at_time: float | None = None):
+        """Schedule a fault at controller time ``at_time`` (s; default now)."""
+        if kind not in FAULT_KINDS:
+            raise ValueError(f"unknown fault {kind!r}; use one of {', '.join(FAULT_KINDS)}")
+        at = self.time if at_time is None else float(at_time)
+        if at <= self.time:
+            self._trigger(kind)
+        else:
+            self.faults.append((at, kind))
+            self.faults.sort()
+
+    def push(self, at: float, peak: float = 40.0, rise: float = 0.01, hold: float = 0.4, direction=(1, 0, 0)):
+        """A firm push starting at controller time ``at`` (s)."""
+        d = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+        self._add_event(at, at + 2 * rise + hold, lambda t: push_profile(t, at, peak, rise, hold)[:, None] * d)
+
+    def bump(self, at: float, peak: float = 60.0, duration: float = 0.006, direction=(0, 1, 0)):
+        """An accidental bump (a short impulse) at controller time ``at`` (s)."""
+        d = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+        self._add_event(at, at + duration, lambda t: bump_profile(t, at, peak, duration)[:, None] * d)
+
+    def guide(self, t, dq):
+        """Script the hand-guiding of the next :meth:`teach`: offsets dq (N, 6) rad at t (N,) s."""
+        self.gesture = (np.asarray(t, dtype=float), np.asarray(dq, dtype=float))
+
+    def _add_event(self, start, end, fn):
+        self.events.append((float(start), float(end), fn))
+
+    # -- the controller -----------------------------------------------------------------
+    def _check_link(self):
+        if self.link == "disconnect":
+            raise ConnectionLost("sim: the RTDE connection dropped; call robot.recover()")
+        if self.link == "timeout":
+            raise RobotTimeout("sim: the controller stopped answering (no fresh state); call robot.recover()")
+        if self.safety_mode == SAFETY_MODE_EMERGENCY_STOP:
+            raise EmergencyStop("sim: emergency stop pressed; release it (robot.release_emergency_stop()), "
+                                "then robot.recover()")
+        if self.safety_mode == SAFETY_MODE_PROTECTIVE_STOP:
+            raise ProtectiveStop("sim: the robot is in protective stop; call robot.recover()")
+
+    def _trigger(self, kind):
+        self.qd = np.zeros(6)
+        self.cmd = self.q.copy()
+        self.cmd_hist = np.tile(self.q, (3, 1))
+        if kind == "protective_stop":
+            self.safety_mode = SAFETY_MODE_PROTECTIVE_STOP
+        elif kind == "emergency_stop":
+            self.safety_mode = SAFETY_MODE_EMERGENCY_STOP
+        else:
+            self.link = kind
+        self.note(f"fault at t={self.time:.3f} s: {kind}")
+
+    def forces(self, times: np.ndarray) -> np.ndarray:
+        """Sensor reading (N, 3) in N at controller ``times`` (N,), zeroing applied."""
+        f = np.tile(self.bias - self.ft_zero, (times.size, 1))
+        f += self.rng.normal(0.0, self.force_noise, (times.size, 3))
+        for start, end, fn in self.events:
+            if times.size and end >= times[0] and start <= times[-1]:
+                f += fn(times)
+        return f
+
+    def _advance(self, targets: np.ndarray, track: bool = True) -> tuple[int, np.ndarray]:
+        """Step the controller through ``targets`` (N, 6): servo targets, or (teach) the arm itself.
+
+        Returns (samples done, actual q (n, 6)); raises the fault that cut the block short.
+        """
+        n = len(targets)
+        times = self.time + DT * np.arange(1, n + 1)
+        cut, fault = n, None
+        if self.faults and self.faults[0][0] <= times[-1]:
+            cut = int(np.searchsorted(times, self.faults[0][0]))
+            fault = self.faults[0][1]
+        q = servo_filter(targets[:cut], self.q, self.cmd, self.tau) if track else targets[:cut]
+        if cut:
+            prev = np.vstack([self.q, q[:-1]])
+            bad = (np.abs(q) > ur5e.POSITION_LIMIT).any(axis=1) | (np.abs(q - prev) / DT > ur5e.VELOCITY_LIMIT * 1.02).any(axis=1)
+            if bad.any():
+                cut, fault = int(np.argmax(bad)), "limit"
+                q = q[:cut]
+        if cut:
+            prev_q = self.q if cut == 1 else q[-2]
+            self.qd = (q[-1] - prev_q) / DT
+            self.q = q[-1].copy()
+            if track:
+                self.cmd_hist = np.vstack([self.cmd_hist, targets[:cut]])[-3:]
+                self.cmd = self.cmd_hist[-1].copy()
+        self.done = cut                   # samples of this block that ran (read after a fault)
+        self.time += cut * DT
+        if self.realtime:
+            now = time.perf_counter()
+            if self._anchor is None or now - (self._anchor[0] + self.time - self._anchor[1]) > 0.1:
+                self._anchor = (now, self.time)       # first block, or fell behind: pace from here
+            wall_sleep_until(self._anchor[0] + self.time - self._anchor[1])
+        if fault == "limit":
+            j = int(np.argmax(np.abs(targets[cut]) > ur5e.POSITION_LIMIT)) if cut < n else 0
+            self._trigger("protective_stop")
+            raise ProtectiveStop(f"sim: joint limit reached at t={self.time:.3f} s (joint {ur5e.JOINT_NAMES[j]} "
+                                 "position or speed); the controller stopped the arm: call robot.recover()")
+        if fault:
+            self.faults.pop(0)
+            self._trigger(fault)
+            self._check_link()
+        return cut, q
+
+    def _governor(self):
+        from ..safety import Governor
+
+        if self._gov is None:
+            qd, qdd = self._command_rates()
+            self._gov = Governor(profile=self.profile, q0=self.cmd.copy(), dt=DT, qd0=qd, qdd0=qdd)
+        return self._gov
+
+    def _hold(self, seconds: float):
+        """Keep servoing the last target for ``seconds`` (the arm settles)."""
+        n = int(round(seconds / DT))
+        block = REALTIME_BLOCK if self.realtime else BLOCK
+        for i in range(0, n, block):
+            self._advance(np.tile(self.cmd, (min(block, n - i), 1)))
+
+    # -- the interface ------------------------------------------------------------------
+    def state(self) -> RobotState:
+        self._check_link()
+        f = self.forces(np.array([self.time]))[0]
+        return RobotState(self.q.copy(), self.qd.copy(), np.concatenate([f, np.zeros(3)]), ROBOT_MODE_RUNNING,
+                          int(self.safety_mode), float(self.time))
+
+    def _start_q(self):
+        return self.cmd
+
+    def _command_rates(self):
+        h = self.cmd_hist
+        return (h[-1] - h[-2]) / DT, (h[-1] - 2 * h[-2] + h[-3]) / DT ** 2
+
+    def _stream(self, t, q, lookahead, gain, stop, on_sample) -> StreamStats:
+        from ..safety import GovernorFault
+
+        self._check_link()
+        self.tau = servo_tau(lookahead, gain)
+        gov = self._governor()
+        block = REALTIME_BLOCK if self.realtime else BLOCK
+        sent, err, stats = [], 0.0, StreamStats()
+        i = 0
+        try:
+            while i < len(q):
+                if stop_requested(stop):
+                    stats.stopped_early = True
+                    break
+                chunk = q[i:i + block]
+                try:
+                    out = gov.check_chunk(chunk)
+                except GovernorFault as e:
+                    ok = int(e.accepted)
+                    if ok:
+                        done, qa = self._advance(chunk[:ok])
+                        sent.append(chunk[:ok])
+                    self._send_ramp(np.asarray(e.ramp, dtype=float))
+                    self._gov = None
+                    e.stats = self._finish(stats, sent, err)
+                    raise
+                try:
+                    done, qa = self._advance(out)
+                except (ProtectiveStop, EmergencyStop, ConnectionLost, RobotTimeout):
+                    sent.append(out[:self.done])
+                    raise
+                sent.append(out)
+                if done:
+                    err = max(err, float(np.abs(qa - out[:done]).max()))
+                if on_sample is not None:
+                    for k in range(done):
+                        on_sample(i + k, t[i + k], out[k])
+                i += done
+        except (ProtectiveStop, EmergencyStop, ConnectionLost, RobotTimeout) as e:
+            self._gov = None
+            e.stats = self._finish(stats, sent, err)
+            raise
+        if stats.stopped_early:
+            self.stop()
+        return self._finish(stats, sent, err)
+
+    def _finish(self, stats, sent, err):
+        q_sent = np.vstack(sent) if sent else np.zeros((0, 6))
+        stats.samples_sent = len(q_sent)
+        stats.duration_s = len(q_sent) * DT
+        nominal = DT * 1e3 if len(q_sent) else 0.0
+        stats.period_ms = {"p50": nominal, "p99": nominal, "max": nominal}
+        stats.max_tracking_error_rad = err
+        stats.q_sent = q_sent
+        return stats
+
+    def _send_ramp(self, ramp):
+        if len(ramp):
+            self._advance(ramp)
+        self.note(f"governor fault: sent a {len(ramp) * DT:.2f} s stop ramp")
+
+    def stop(self):
+        """Decelerate from the current command with the safety layer's jerk-limited ramp."""
+        from ..safety import stop_ramp
+
+        self._check_link()
+        h = self.cmd_hist
+        qd = (h[-1] - h[-2]) / DT
+        qdd = (h[-1] - 2 * h[-2] + h[-3]) / DT ** 2
+        if np.abs(qd).max() > 1e-9 or np.abs(qdd).max() > 1e-9:
+            _, ramp = stop_ramp(h[-1], qd, qdd, self.profile)
+            self._advance(np.asarray(ramp, dtype=float)[1:])
+        self._hold(min(1.0, 6 * self.tau))
+        self.cmd_hist = np.tile(self.cmd, (3, 1))
+        self._gov = None
+        self.note("stopped")
+
+    def teach(self, seconds: float):
+        """Teach mode for ``seconds``: the arm follows the scripted hand; returns (t, q) at 500 Hz.
+
+        t starts at 0 (controller time since the recording began); q is (N, 6) rad.
+        """
+        self._check_link()
+        self.note(f"teach mode for {seconds:g} s")
+        n = int(round(seconds / DT))
+        tt = DT * np.arange(1, n + 1)
+        if self.gesture is not None:
+            gt, gq = self.gesture
+            dq = np.column_stack([np.interp(tt, gt, gq[:, j] - gq[0, j]) for j in range(6)])
+        else:
+            dq = np.zeros((n, 6))
+        arm = self.q + dq + self.rng.normal(0, 2e-5, (n, 6))
+        t0 = self.time
+        recorded = [np.array([self.q])]
+        block = REALTIME_BLOCK if self.realtime else BLOCK
+        try:
+            for i in range(0, n, block):
+                _, qa = self._advance(arm[i:i + block], track=False)
+                recorded.append(qa)
+        finally:
+            self.cmd = self.q.copy()
+            self.cmd_hist = np.tile(self.q, (3, 1))
+            self.qd = np.zeros(6)
+            self._gov = None
+            self.gesture = None
+            self.note("end teach mode")
+        q = np.vstack(recorded)
+        return DT * np.arange(len(q)), q
+
+    def _force_section(self, seconds: float, dampings) -> tuple[np.ndarray, np.ndarray]:
+        self._check_link()
+        n = int(round(seconds / DT))
+        steps = np.array_split(np.arange(n), len(dampings))
+        q, v = self.q.copy(), np.zeros(6)
+        out = [q.copy()]
+        for damping, idx in zip(dampings, steps):
+            self.damping_log.append((self.time, float(damping)))
+            self.note(f"force mode damping {damping:g}")
+            if not idx.size:
+                continue
+            times = self.time + DT * np.arange(1, idx.size + 1)
+            f = self.forces(times)
+            keep = (1.0 - damping) ** (DT / 0.01)      # damping 1 stops within one 10 ms step
+            arm = np.empty((idx.size, 6))
+            for k in range(idx.size):
+                v = keep * v + DT * COMPLIANCE @ f[k]
+                q = q + DT * v
+                arm[k] = q
+            for i in range(0, idx.size, BLOCK):
+                _, qa = self._advance(arm[i:i + BLOCK], track=False)
+                out.append(qa)
+        self.cmd = self.q.copy()
+        self.cmd_hist = np.tile(self.q, (3, 1))
+        self.qd = np.zeros(6)
+        self._gov = None
+        self.note("force mode stop")
+        q = np.vstack(out)
+        return DT * np.arange(len(q)), q
+
+    def force_hold(self, seconds: float, damping: float = 0.2):
+        """Damped force mode for ``seconds``: compliant to pushes, settling by ``damping`` (0–1).
+        Returns (t, q) of the arm during the section."""
+        return self._force_section(seconds, [damping])
+
+    def tug_of_war(self, seconds: float, dampings=(0.2, 0.1, 0.05, 0.02)):
+        """Force mode with the damping stepped down through ``dampings`` in equal parts."""
+        return self._force_section(seconds, list(dampings))
+
+    def wait_for_tap(self, threshold: float = 20.0, window: int = 10, timeout: float | None = None):
+        """Zero the sensor, take a baseline, hold still until a push; TapEvent or None on timeout."""
+        self._check_link()
+        self.ft_zero = self.bias.copy()
+        self.note("zero force sensor")
+        det = TapDetector(window, threshold)
+        t0 = self.time
+        limit = math.inf if timeout is None else float(timeout)
+        block = REALTIME_BLOCK if self.realtime else 25
+        trace_t, trace_f = [], []
+        self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
+        try:
+            while self.time - t0 < limit:
+                self._advance(np.tile(self.cmd, (block, 1)))
+                times = self.time - DT * np.arange(block - 1, -1, -1)
+                forces = self.forces(times)
+                trace_t.append(times)
+                trace_f.append(forces)
+                for tk, fk in zip(times, forces):
+                    if det.update(fk):
+                        self.note(f"tap at t={tk:.3f} s ({det.average:.1f} N)")
+                        return TapEvent(float(tk), det.average, float(tk - t0))
+                if timeout is None and not any(end > self.time for _, end, _ in self.events):
+                    raise RobotTimeout("sim: wait_for_tap without a timeout and no scripted push to come "
+                                       "would wait forever; give a timeout or script robot.push(...)")
+            return None
+        finally:
+            if trace_t:
+                self.tap_trace = (np.concatenate(trace_t), np.vstack(trace_f))
+
+    def release_emergency_stop(self):
+        """A person twists the e-stop button out (the arm stays stopped until recover())."""
+        if self.safety_mode == SAFETY_MODE_EMERGENCY_STOP:
+            self.safety_mode = SAFETY_MODE_PROTECTIVE_STOP
+            self.note("emergency stop released")
+
+    def recover(self) -> list[str]:
+        """Clear a protective stop / lost link the way the UR driver does; returns the steps."""
+        if self.safety_mode == SAFETY_MODE_EMERGENCY_STOP:
+            raise EmergencyStop("sim: emergency stop pressed; release it (robot.release_emergency_stop()) first")
+        steps = []
+        if self.safety_mode == SAFETY_MODE_PROTECTIVE_STOP:
+            steps += ["dashboard: unlock protective stop", "dashboard: close safety popup"]
+            self.safety_mode = SAFETY_MODE_NORMAL
+        if self.link != "ok":
+            steps += ["disconnect()", "fresh RTDE interfaces"]
+            self.link = "ok"
+        steps.append("re-upload control script")
+        self.cmd = self.q.copy()
+        self.cmd_hist = np.tile(self.q, (3, 1))
+        self.qd = np.zeros(6)
+        self._gov = None
+        for s in steps:
+            self.note(f"recover: {s}")
+        return steps

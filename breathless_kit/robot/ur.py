@@ -1,0 +1,410 @@
+"""The real arm (or the controller emulator) through ur_rtde 1.6.5: ``connect("ur:HOST")``.
+
+- streaming: servoJ at 500 Hz paced by ``initPeriod``/``waitPeriod``, every sample through
+  the safety governor (``check_chunk`` on blocks of 10 just before they go out); lookahead
+  and gain per call (0.2 s / 1000 for motifs, lower gains for replayed recordings); the
+  state is checked every 20 ms (link, freshness, protective/emergency stop);
+- stopping: the safety layer's jerk-limited ramp, then ``servoStop``;
+- teach mode: ``teachMode`` and a 500 Hz recording from ``RTDEReceiveInterface(host, 500)``
+  stamped with the controller timestamp, polled every 0.4 ms so stale repeats are dropped
+  and no sample is missed;
+- force mode: ``forceModeSetDamping`` then ``forceMode`` every cycle, ``forceModeStop``;
+- recovery (:mod:`breathless_kit.robot.recovery`): dashboard ``unlock protective stop`` and
+  ``close safety popup``, re-upload the control script, or (link lost or stale)
+  ``disconnect()`` and fresh interface objects — never ``reconnect()`` while the client
+  believes it is connected. Every step is logged.
+
+Before any ur_rtde constructor runs, :func:`breathless_kit.robot.probe.probe` checks the
+controller with Python timeouts (those constructors block holding the GIL).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .base import (DT, ConnectionLost, EmergencyStop, ProtectiveStop, Robot, RobotFault, RobotState,
+                   RobotTimeout, StreamStats, TapEvent, period_stats, stop_requested)
+from .probe import probe
+from .tap import TapDetector
+
+FORCE_SELECTION = [1, 1, 1, 0, 0, 0]     # compliant in x, y, z; rigid in rotation
+FORCE_LIMITS = [0.25, 0.25, 0.25, 0.3, 0.3, 0.3]   # m/s on compliant axes, m / rad deviation otherwise
+CHECK_EVERY = 10                          # samples between state checks in a stream (20 ms)
+_RETIRED: list = []
+"""Interfaces replaced after a lost link. ur_rtde's destructor of an interface whose
+link dropped can block for good, so the old objects are disconnected and kept here."""
+
+
+def _rtde():
+    try:
+        import dashboard_client
+        import rtde_control
+        import rtde_receive
+    except ImportError:
+        raise RobotFault("the ur_rtde client is not installed: pip install ur-rtde==1.6.5 (or `make setup`)") from None
+    return rtde_control, rtde_receive, dashboard_client
+
+
+class URRobot(Robot):
+    """A UR e-Series controller at ``host``; see the module docstring."""
+
+    name = "ur"
+
+    def __init__(self, host: str, profile="stage", probe_timeout: float = 2.0, stale_timeout: float = 0.25,
+                 upper_range_registers: bool = False, rt_priority: int = 0):
+        super().__init__(profile)
+        self.host = host
+        self.name = f"ur:{host}"
+        self.probe_timeout = float(probe_timeout)
+        self.stale_timeout = float(stale_timeout)
+        self.upper_range_registers = bool(upper_range_registers)
+        self.rt_priority = int(rt_priority)   # ur_rtde's receive threads (needs root; 0 = normal)
+        self.c = self.r = self.dash = None
+        self._gov = None
+        self._hist = None                 # the last three commands sent, (3, 6) rad
+        self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
+        self._offset = None
+        self._open()
+
+    # -- connection ---------------------------------------------------------------------
+    def _open(self):
+        """Probe, then dashboard, receive and control interfaces (the control script uploads)."""
+        self._open_receive()
+        self._open_control()
+        self.note("connected: dashboard, RTDE receive, RTDE control (script uploaded)")
+
+    def _open_receive(self):
+        _, rtde_receive, dashboard_client = _rtde()
+        info = probe(self.host, self.probe_timeout)
+        self.note(f"probe ok ({info['rtde_s'] * 1e3:.1f} ms RTDE round trip)")
+        try:
+            if self.dash is None:
+                self.dash = dashboard_client.DashboardClient(self.host)
+                self.dash.connect()
+            self.r = rtde_receive.RTDEReceiveInterface(self.host, 500.0, [], False, self.upper_range_registers,
+                                                       self.rt_priority)
+        except RuntimeError as e:
+            raise ConnectionLost(f"{self.host}: ur_rtde could not connect ({e}); check the controller") from None
+        self._offset = None
+
+    def _open_control(self):
+        rtde_control, _, _ = _rtde()
+        flags = rtde_control.RTDEControlInterface.FLAG_UPLOAD_SCRIPT
+        if self.upper_range_registers:
+            flags |= rtde_control.RTDEControlInterface.FLAG_UPPER_RANGE_REGISTERS
+        probe(self.host, self.probe_timeout, check_remote=False)
+        try:
+            self.c = rtde_control.RTDEControlInterface(self.host, 500.0, flags, 50002, self.rt_priority)
+        except RuntimeError as e:
+            raise ConnectionLost(f"{self.host}: ur_rtde could not start the control script ({e}); check the "
+                                 "controller and that no other program holds its RTDE registers") from None
+        self._gov = self._hist = None
+
+    def _drop(self):
+        for obj in (self.c, self.r):
+            if obj is not None:
+                try:
+                    obj.disconnect()
+                except RuntimeError:
+                    pass
+                _RETIRED.append(obj)
+        if self.dash is not None:
+            try:
+                self.dash.disconnect()
+            except RuntimeError:
+                pass
+        self.c = self.r = self.dash = None
+
+    def close(self):
+        if self.c is not None:
+            try:
+                self.c.servoStop()
+                self.c.stopScript()
+            except RuntimeError:
+                pass
+        self._drop()
+        self.note("closed")
+
+    # -- faults -------------------------------------------------------------------------
+    def _fresh(self) -> float:
+        """Controller timestamp; RobotTimeout when the data is ``stale_timeout`` s old.
+
+        Stale means: the timestamp has not changed for ``stale_timeout`` of wall time, or it
+        advanced that much less than the wall clock since the previous call (the last
+        samples before a stall arrive just after one call and look new at the next).
+        """
+        ts = self.r.getTimestamp()
+        now = time.monotonic()
+        if self._offset is None:
+            self._offset = (now, ts, now)       # (wall at last call, ts at last call, wall ts changed)
+            return ts
+        wall0, ts0, changed = self._offset
+        behind = (now - wall0) - (ts - ts0)
+        if ts != ts0:
+            changed = now
+        self._offset = (now, ts, changed)
+        stale = max(now - changed, behind if ts != ts0 else 0.0)
+        if stale > self.stale_timeout:
+            raise RobotTimeout(f"{self.host}: no fresh controller state for {stale:.2f} s; call robot.recover()")
+        return ts
+
+    def _check(self):
+        if self.c is None or self.r is None:
+            raise ConnectionLost(f"{self.host}: not connected; call robot.recover()")
+        if not self.r.isConnected() or not self.c.isConnected():
+            raise ConnectionLost(f"{self.host}: the RTDE connection dropped; call robot.recover()")
+        self._fresh()
+        if self.r.isEmergencyStopped():
+            raise EmergencyStop(f"{self.host}: emergency stop pressed; release it on the pendant, then recover()")
+        if self.r.isProtectiveStopped():
+            raise ProtectiveStop(f"{self.host}: the robot is in protective stop; call robot.recover()")
+
+    def _diagnose(self, what: str):
+        """A command was refused: raise the fault behind it (fresh data first)."""
+        time.sleep(0.01)
+        self._check()
+        r = self.r
+        raise RobotFault(f"{self.host}: the controller refused {what} (safety mode {r.getSafetyMode()}, "
+                         f"runtime state {r.getRuntimeState()}); call robot.recover()")
+
+    def _call(self, what: str, fn, *args):
+        """Run one ur_rtde command; turn False or a RuntimeError into the fault behind it."""
+        try:
+            ok = fn(*args)
+        except RuntimeError as e:
+            time.sleep(0.01)
+            self._check()
+            raise RobotFault(f"{self.host}: {what} failed ({e})") from None
+        if ok is False:
+            self._diagnose(what)
+        return ok
+
+    # -- state --------------------------------------------------------------------------
+    def state(self) -> RobotState:
+        self._check()
+        r = self.r
+        return RobotState(np.array(r.getActualQ()), np.array(r.getActualQd()), np.array(r.getActualTCPForce()),
+                          int(r.getRobotMode()), int(r.getSafetyMode()), float(r.getTimestamp()))
+
+    def _start_q(self):
+        self._check()
+        return self._hist[-1].copy() if self._hist is not None else np.array(self.r.getTargetQ())
+
+    def _command_rates(self):
+        h = self._hist
+        if h is None:
+            return np.zeros(6), np.zeros(6)
+        return (h[-1] - h[-2]) / DT, (h[-1] - 2 * h[-2] + h[-3]) / DT ** 2
+
+    def _remember(self, sent):
+        """Keep the last three commands sent (for stops and transitions that continue them)."""
+        if len(sent) == 0:
+            return
+        base = self._hist if self._hist is not None else np.tile(sent[0], (3, 1))
+        self._hist = np.vstack([base, sent])[-3:]
+
+    def _governor(self):
+        from ..safety import Governor
+
+        if self._gov is None:
+            if self._hist is None:
+                self._gov = Governor(profile=self.profile, q0=np.array(self.r.getTargetQ()), dt=DT)
+            else:
+                qd, qdd = self._command_rates()
+                self._gov = Governor(profile=self.profile, q0=self._hist[-1], dt=DT, qd0=qd, qdd0=qdd)
+        return self._gov
+
+    # -- streaming ----------------------------------------------------------------------
+    def _stream(self, t, q, lookahead, gain, stop, on_sample) -> StreamStats:
+        """servoJ every 2 ms. The governor checks each block of CHECK_EVERY samples (vectorised)
+        just before it is sent; a refused command ends the block at the accepted prefix, then
+        the fault's ramp goes out. Garbage collection pauses while streaming."""
+        import gc
+
+        from ..safety import GovernorFault
+
+        self._check()
+        gov = self._governor()
+        c, r = self.c, self.r
+        n = len(q)
+        sent = np.empty((n, 6))
+        stamps = np.empty(n)
+        stats = StreamStats()
+        err, k, fault = 0.0, 0, None
+        collecting = gc.isenabled()
+        gc.disable()
+        try:
+            for b0 in range(0, n, CHECK_EVERY):
+                if stop_requested(stop):
+                    stats.stopped_early = True
+                    break
+                self._check()
+                if b0:       # actual against the target the controller tracks (one packet)
+                    err = max(err, float(np.abs(np.array(r.getActualQ()) - np.array(r.getTargetQ())).max()))
+                try:
+                    block = gov.check_chunk(q[b0:b0 + CHECK_EVERY])
+                except GovernorFault as e:
+                    fault, block = e, q[b0:b0 + e.accepted]
+                for qk in block:
+                    start = c.initPeriod()
+                    stamps[k] = time.perf_counter()
+                    sent[k] = qk
+                    if not c.servoJ(qk.tolist(), 0.0, 0.0, DT, lookahead, gain):
+                        self._diagnose("servoJ")
+                    if on_sample is not None:
+                        on_sample(k, t[k], qk)
+                    k += 1
+                    c.waitPeriod(start)
+                if fault is not None:
+                    self._send_ramp(np.asarray(fault.ramp, dtype=float), lookahead, gain)
+                    self._gov = None
+                    fault.stats = self._finish(stats, sent[:k], stamps[:k], err)
+                    raise fault
+        except RobotFault as e:
+            self._gov = self._hist = None
+            e.stats = self._finish(stats, sent[:k], stamps[:k], err)
+            raise
+        finally:
+            if collecting:
+                gc.enable()
+        if stats.stopped_early:
+            self.stop()
+        return self._finish(stats, sent[:k], stamps[:k], err)
+
+    def _finish(self, stats, sent, stamps, err):
+        self._remember(sent)
+        stats.samples_sent = len(sent)
+        stats.duration_s = float(stamps[-1] - stamps[0] + DT) if len(stamps) else 0.0
+        stats.period_ms, stats.deadline_misses = period_stats(np.diff(stamps))
+        stats.max_tracking_error_rad = err
+        stats.q_sent = np.array(sent)
+        return stats
+
+    def _send_ramp(self, ramp, lookahead=0.1, gain=600):
+        c = self.c
+        for qk in ramp:
+            start = c.initPeriod()
+            c.servoJ(list(map(float, qk)), 0.0, 0.0, DT, lookahead, gain)
+            c.waitPeriod(start)
+        self._remember(ramp)
+        self.note(f"governor fault: sent a {len(ramp) * DT:.2f} s stop ramp")
+
+    def stop(self):
+        """Decelerate from the last commands with the safety layer's ramp, then servoStop."""
+        from ..safety import stop_ramp
+
+        self._check()
+        h = self._hist
+        if h is not None:
+            qd = (h[-1] - h[-2]) / DT
+            qdd = (h[-1] - 2 * h[-2] + h[-3]) / DT ** 2
+            if np.abs(qd).max() > 1e-9 or np.abs(qdd).max() > 1e-9:
+                _, ramp = stop_ramp(h[-1], qd, qdd, self.profile)
+                self._send_ramp(np.asarray(ramp, dtype=float)[1:])
+        self._call("servoStop", self.c.servoStop, 4.0)
+        self._gov = None
+        self._hist = None
+        self.note("stopped (servoStop)")
+
+    # -- compliant sections -------------------------------------------------------------
+    def _record(self, seconds: float, each=None, until=None):
+        """Read every fresh controller sample for ``seconds``: (times (M,) s, q (M, 6) rad, f (M, 6)).
+
+        Polls the receive interface about every 0.4 ms (faster than the 2 ms the controller
+        sends at) so no sample is missed, and keeps each controller timestamp once.
+        ``each(stamp)`` runs once per fresh sample; ``until(stamp, force)`` True ends early.
+        """
+        r = self.r
+        ts, qs, fs = [], [], []
+        end = time.perf_counter() + seconds
+        last = None
+        while time.perf_counter() < end:
+            stamp = self._fresh()
+            if stamp != last:
+                last = stamp
+                ts.append(stamp)
+                qs.append(r.getActualQ())
+                fs.append(r.getActualTCPForce())
+                if each is not None:
+                    each(stamp)
+                if until is not None and until(stamp, fs[-1]):
+                    break
+            time.sleep(0.0004)
+        return np.array(ts), np.array(qs).reshape(-1, 6), np.array(fs).reshape(-1, 6)
+
+    def teach(self, seconds: float):
+        """Teach mode for ``seconds``: (t (M,) s from 0, controller-stamped; q (M, 6) rad)."""
+        self._check()
+        self._call("teachMode", self.c.teachMode)
+        self.note(f"teach mode for {seconds:g} s")
+        try:
+            ts, q, _ = self._record(seconds)
+        finally:
+            self._call("endTeachMode", self.c.endTeachMode)
+            self._gov = self._hist = None
+            self.note("end teach mode")
+        return ts - ts[0], q
+
+    def _force_section(self, seconds: float, dampings):
+        self._check()
+        c = self.c
+        frame = [0.0] * 6
+        parts = []
+        for damping in dampings:
+            self._call("forceModeSetDamping", c.forceModeSetDamping, float(damping))
+            self.note(f"force mode damping {damping:g}")
+
+            def each(_stamp):
+                c.forceMode(frame, FORCE_SELECTION, [0.0] * 6, 2, FORCE_LIMITS)
+
+            parts.append(self._record(seconds / len(dampings), each)[:2])
+        self._call("forceModeStop", c.forceModeStop)
+        self._gov = self._hist = None
+        self.note("force mode stop")
+        ts = np.concatenate([p[0] for p in parts])
+        q = np.vstack([p[1] for p in parts])
+        return ts - ts[0], q
+
+    def force_hold(self, seconds: float, damping: float = 0.2):
+        """Damped force mode (compliant in x, y, z) for ``seconds``; returns (t, q) recorded."""
+        return self._force_section(seconds, [damping])
+
+    def tug_of_war(self, seconds: float, dampings=(0.2, 0.1, 0.05, 0.02)):
+        """Force mode with the damping stepped down through ``dampings`` in equal parts."""
+        return self._force_section(seconds, list(dampings))
+
+    def wait_for_tap(self, threshold: float = 20.0, window: int = 10, timeout: float | None = None):
+        """Zero the sensor, baseline, then wait for a push; TapEvent (controller time) or None.
+
+        The forces seen are kept in ``robot.tap_trace`` = (t (M,) s, f (M, 3) N).
+        """
+        self._check()
+        self._call("zeroFtSensor", self.c.zeroFtSensor)
+        self.note("zero force sensor")
+        time.sleep(0.005)              # let the zeroed readings arrive
+        det = TapDetector(window, threshold)
+        fired = []
+
+        def until(stamp, force):
+            if det.update(force):
+                fired.append(stamp)
+                return True
+            return False
+
+        ts, _, fs = self._record(1e9 if timeout is None else float(timeout), until=until)
+        self.tap_trace = (ts, fs[:, :3])
+        if not fired:
+            return None
+        self.note(f"tap at t={fired[0]:.3f} s ({det.average:.1f} N)")
+        return TapEvent(float(fired[0]), det.average, float(fired[0] - ts[0]))
+
+    # -- recovery -----------------------------------------------------------------------
+    def recover(self) -> list[str]:
+        """Bring the controller back after a protective stop, a stall or a dropped link.
+
+        See :func:`breathless_kit.robot.recovery.recover_ur` for the steps; returns them.
+        """
+        from .recovery import recover_ur
+
+        return recover_ur(self)

@@ -1,0 +1,326 @@
+"""The lint: every check on a trajectory ``(t, q)``, in chunks with bounded memory.
+
+``t`` shape (N,) seconds (increasing), ``q`` shape (N, 6) radians. Derivatives are
+finite differences of the samples (what the controller receives): velocity
+``Δq/Δt``, then acceleration and jerk the same way. For a trajectory that keeps
+its limits between samples these never exceed the limits (each is an average of
+the true derivative over the stencil), so a clean sampled motion lints clean.
+
+Checks: position, velocity, acceleration, jerk, TCP speed (slower near the dancer
+zone), self-collision, floor, stand, dancer zone (see :mod:`.geometry`),
+discontinuity (the first sample against ``start``), stale samples. Consecutive
+violating samples make one finding; each finding's hint names the fix, and when the
+trajectory came from a motif, the term that contributes most.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import TrajectoryError
+from ..ur5e import JOINT_NAMES
+from .findings import Finding, Report
+from .geometry import clearances, tcp_positions
+from .hints import hint_for
+from .profiles import get_profile
+from .stage import get_stage
+
+CHUNK = 65536
+"""Samples per chunk (about 10 MB of working memory)."""
+
+MAX_SPANS = 20
+"""Spans kept per check and joint / link; more are counted in ``Report.omitted``."""
+
+
+class _Spans:
+    """Runs of violating samples, merged across chunks. Keyed by (kind, joint, links, limit)."""
+
+    def __init__(self):
+        self.spans: dict = {}
+        self.omitted = 0
+
+    def add(self, key, idx, values, t0, t1, worse=np.maximum):
+        """``idx`` sorted global sample indices of violations; ``values`` the measurements;
+        ``t0``/``t1`` each violation's start/end time."""
+        if idx.size == 0:
+            return
+        brk = np.flatnonzero(np.diff(idx) > 1) + 1
+        starts = np.concatenate([[0], brk])
+        ends = np.concatenate([brk - 1, [idx.size - 1]])
+        worst = worse.reduceat(values, starts)
+        lst = self.spans.setdefault(key, [])
+        for s, e, w in zip(starts, ends, worst):
+            if lst and lst[-1][1] + 1 >= idx[s]:
+                last = lst[-1]
+                last[1], last[3] = int(idx[e]), float(t1[e])
+                last[4] = float(worse(last[4], w))
+            elif len(lst) < MAX_SPANS:
+                lst.append([int(idx[s]), int(idx[e]), float(t0[s]), float(t1[e]), float(w)])
+            else:
+                self.omitted += 1
+
+
+def _start_state(start):
+    if start is None:
+        return None, None
+    if isinstance(start, (tuple, list)) and len(start) == 2 and np.ndim(start[0]) == 1:
+        q0, qd0 = start
+        return np.asarray(q0, float).reshape(6), None if qd0 is None else np.asarray(qd0, float).reshape(6)
+    return np.asarray(start, float).reshape(6), np.zeros(6)
+
+
+class Linter:
+    """Feed chunks of one trajectory in order with :meth:`feed`, then :meth:`finish`.
+
+    Keeps only the last few samples between chunks, so memory stays bounded whatever
+    the length. :func:`lint` and :func:`lint_chunks` wrap it.
+    """
+
+    def __init__(self, profile="stage", *, stage=None, start=None, recording=False, motif=None,
+                 source=None):
+        self.profile = get_profile(profile)
+        self.stage = get_stage(stage)
+        self.start = _start_state(start)
+        self.recording = recording
+        self.motif = motif
+        self.source = source or (getattr(motif, "source", None) if motif is not None else None)
+        self.spans = _Spans()
+        self.n = 0
+        self.t_first = self.t_last = None
+        self.tail_t = np.zeros(0)
+        self.tail_q = np.zeros((0, 6))
+        self.tail_p = np.zeros((0, 3))
+        self.run = None  # the reading still held: [global start, length, t_start, q]
+
+    # -- one chunk ------------------------------------------------------------------
+    def feed(self, t, q) -> None:
+        """Check the next chunk: ``t`` (n,) s continuing the previous chunk, ``q`` (n, 6) rad."""
+        t = np.asarray(t, dtype=float).reshape(-1)
+        q = np.asarray(q, dtype=float)
+        if q.shape != (t.size, 6):
+            raise ValueError(f"q must have shape ({t.size}, 6), got {q.shape}")
+        if t.size == 0:
+            return
+        self._validate(t, q)
+        if self.t_first is None:
+            self.t_first = float(t[0])
+            self._discontinuity(t, q)
+        g0 = self.n  # global index of t[0]
+        self._positions(t, q, g0)
+        h = self.tail_t.size
+        te = np.concatenate([self.tail_t, t])
+        qe = np.concatenate([self.tail_q, q])
+        ge = g0 - h  # global index of te[0]
+        self._derivatives(te, qe, h, ge)
+        q32 = q.astype(np.float32)  # geometry in float32: ~1e-6 m, and trig many times faster
+        pe = np.concatenate([self.tail_p, tcp_positions(q32, self.stage.tool_length).astype(float)])
+        self._tcp_speed(te, pe, h, ge)
+        self._geometry(t, q32, g0)
+        self._stale(t, q, g0)
+        keep = min(3, t.size + h)
+        self.tail_t, self.tail_q, self.tail_p = te[-keep:], qe[-keep:], pe[-keep:]
+        self.n += t.size
+        self.t_last = float(t[-1])
+
+    def _validate(self, t, q):
+        """Unusable samples stop the lint (nothing would be checked right): NaN, time not increasing."""
+        name = self.source or "trajectory"
+        if not np.isfinite(q).all() or not np.isfinite(t).all():
+            bad = np.flatnonzero(~(np.isfinite(q).all(axis=1) & np.isfinite(t)))[0]
+            raise TrajectoryError(f"{name}: sample {self.n + bad} is not a number; remove or re-record it")
+        prev = self.tail_t[-1:] if self.tail_t.size else t[:0]
+        steps = np.diff(np.concatenate([prev, t]))
+        if steps.size and steps.min() <= 0:
+            k = int(np.argmax(steps <= 0)) + (0 if prev.size else 1)  # index in t
+            raise TrajectoryError(f"{name}: sample {self.n + k}: time {t[k]:g} s does not increase; times must "
+                                  "increase (run `breathless clean` on raw recordings)")
+
+    def _derivatives(self, te, qe, h, ge):
+        """Velocity, acceleration, jerk by finite differences over the extended chunk.
+
+        Row i of the order-n difference uses extended samples i … i+n. With uniform
+        steps the raw differences are compared with ``limit · dtⁿ`` (no division).
+        """
+        steps = np.diff(te)
+        if steps.size == 0:
+            return
+        dt = float(steps[0])
+        uniform = float(steps.max() - steps.min()) <= 1e-9 * dt
+        d, tt = qe, te
+        for order, kind in enumerate(("velocity", "acceleration", "jerk"), start=1):
+            if d.shape[0] < 2:
+                break
+            if uniform:
+                d = np.diff(d, axis=0)
+                scale = dt ** order
+            else:
+                d = np.diff(d, axis=0) / np.diff(tt)[:, None]
+                tt = 0.5 * (tt[1:] + tt[:-1])
+                scale = 1.0
+            first = max(h - order, 0)  # rows whose last sample is new in this chunk
+            seg = d[first:]
+            if seg.shape[0] == 0:
+                continue
+            limit = getattr(self.profile, kind)
+            lim = limit * scale
+            bad = np.abs(seg) > lim
+            if not bad.any():
+                continue
+            for j in np.flatnonzero(bad.any(axis=0)):
+                r = np.flatnonzero(np.abs(seg[:, j]) > lim[j]) + first
+                self.spans.add((kind, JOINT_NAMES[j], None, float(limit[j])), r + order + ge,
+                               np.abs(d[r, j]) / scale, te[r], te[r + order])
+
+    def _tcp_speed(self, te, pe, h, ge):
+        """TCP speed between consecutive samples; the slower limit near the dancer zone."""
+        first = max(h - 1, 0)
+        if pe.shape[0] - first < 2:
+            return
+        dp = np.diff(pe[first:], axis=0)
+        speed_sq = np.einsum("ij,ij->i", dp, dp) / np.diff(te[first:]) ** 2
+        p = self.profile
+        cand = np.flatnonzero(speed_sq > min(p.tcp_speed, p.tcp_speed_near_dancer) ** 2)
+        if cand.size == 0:
+            return
+        speed = np.sqrt(speed_sq[cand])
+        slow = self.stage.slow_box
+        r = cand + first
+        near = slow.contains(pe[r]) | slow.contains(pe[r + 1])
+        for is_near, lim in ((False, p.tcp_speed), (True, p.tcp_speed_near_dancer)):
+            sel = (near == is_near) & (speed > lim)
+            if sel.any():
+                self.spans.add(("tcp_speed", None, ("near_dancer",) if is_near else None, lim),
+                               r[sel] + 1 + ge, speed[sel], te[r[sel]], te[r[sel] + 1])
+
+    def _positions(self, t, q, g0):
+        lim = self.profile.position
+        bad = np.abs(q) > lim
+        if bad.any():
+            for j in np.flatnonzero(bad.any(axis=0)):
+                r = np.flatnonzero(bad[:, j])
+                self.spans.add(("position", JOINT_NAMES[j], None, float(lim[j])), r + g0,
+                               np.abs(q[r, j]), t[r], t[r])
+
+    def _geometry(self, t, q, g0):
+        c = clearances(q, self.stage, self.profile)
+        p = self.profile
+        for kind, found, limit in (("self_collision", c.self_, p.self_clearance),
+                                   ("floor", c.floor, p.floor_clearance),
+                                   ("stand", c.stand, p.stand_clearance),
+                                   ("dancer_zone", c.dancer_zone, 0.0)):
+            for key, (idx, dist) in found.items():
+                links = tuple(key) if kind == "self_collision" else (key, kind)
+                self.spans.add((kind, None, links, limit), idx + g0, dist, t[idx], t[idx], worse=np.minimum)
+
+    def _stale(self, t, q, g0):
+        """Runs of identical readings followed by a step: a reader polling slower than the controller."""
+        prev = np.concatenate([self.tail_q[-1:] if self.tail_q.shape[0] else q[:1] + 1.0, q[:-1]])
+        same = q[:, 0] == prev[:, 0]
+        for j in range(1, 6):  # column by column: numpy reduces short rows slowly
+            same &= q[:, j] == prev[:, j]
+        change = np.flatnonzero(~same)  # samples that bring a new reading
+        if self.run is not None:  # the reading held at the end of the last chunk
+            if change.size == 0:
+                self.run[1] += t.size
+                return
+            start, n, t_start, q_held = self.run
+            n += int(change[0])
+            self._report_stale(np.array([start]), np.array([n]), np.array([t_start]),
+                               q_held[None], q[change[:1]], t[change[:1]])
+        self.run = None
+        if change.size == 0:
+            return
+        s = change[-1]
+        self.run = [g0 + int(s), int(t.size - s), float(t[s]), q[s].copy()]  # still open
+        starts = change[:-1]
+        lengths = np.diff(change)
+        sel = lengths >= self.profile.stale_repeats
+        if sel.any():
+            s0, n = starts[sel], lengths[sel]
+            self._report_stale(s0 + g0, n, t[s0], q[s0], q[s0 + n], t[s0 + n])
+
+    def _report_stale(self, start, n, t_start, q_held, q_next, t_next):
+        """Report runs (global ``start``, length ``n``) whose next reading moved on."""
+        n = np.asarray(n)
+        keep = n >= self.profile.stale_repeats
+        step = np.max(np.abs(q_next - q_held), axis=1)
+        keep &= step > 0.01 * (t_next - t_start)  # it moved at ≥ 0.01 rad/s meanwhile: stale
+        if not keep.any():
+            return
+        start, n, t_start, t_next = start[keep], n[keep], t_start[keep], t_next[keep]
+        idx = np.repeat(start, n) + (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n))
+        self.spans.add(("stale_samples", None, None, float(self.profile.stale_repeats - 1)), idx,
+                       np.repeat(n, n).astype(float), np.repeat(t_start, n), np.repeat(t_next, n))
+
+    def _discontinuity(self, t, q):
+        q0, qd0 = self.start
+        if q0 is None:
+            return
+        tol = self.profile.jump_tolerance
+        jump = np.abs(q[0] - q0)
+        for j in np.flatnonzero(jump > tol):
+            self.spans.add(("discontinuity", JOINT_NAMES[j], None, tol), np.array([0]),
+                           jump[j:j + 1], t[:1], t[:1])
+        if qd0 is not None and t.size >= 2:
+            v = (q[1] - q[0]) / (t[1] - t[0])
+            vtol = self.profile.acceleration * (t[1] - t[0])
+            dv = np.abs(v - qd0)
+            for j in np.flatnonzero(dv > vtol):
+                self.spans.add(("discontinuity", JOINT_NAMES[j], ("velocity",), float(vtol[j])),
+                               np.array([1]), dv[j:j + 1], t[:1], t[1:2])
+
+    # -- the report -----------------------------------------------------------------
+    def finish(self) -> Report:
+        """The :class:`Report` with one finding per merged span, in time order."""
+        # (a reading still held at the end is a pose at rest, not a stale reading)
+        findings = []
+        for (kind, joint, links, limit), lst in self.spans.spans.items():
+            for i0, i1, t0, t1, worst in lst:
+                f = Finding(kind=kind, joint=joint, links=links if kind not in ("tcp_speed", "discontinuity")
+                            else None, t_start=t0, t_end=t1, value=worst, limit=limit, hint="")
+                hint = hint_for(f, self.profile, self.stage, motif=self.motif, recording=self.recording,
+                                detail=links)
+                findings.append(Finding(**{**f.__dict__, "hint": hint}))
+        findings.sort(key=lambda f: (f.t_start, f.kind, f.joint or "", f.links or ()))
+        dur = 0.0 if self.t_first is None else self.t_last - self.t_first
+        return Report(findings=findings, source=self.source, profile=self.profile.name, samples=self.n,
+                      duration=dur, omitted=self.spans.omitted)
+
+
+def lint_chunks(chunks, profile="stage", **kwargs) -> Report:
+    """Lint a trajectory given as an iterable of ``(t, q)`` chunks, in order (bounded memory)."""
+    linter = Linter(profile, **kwargs)
+    for t, q in chunks:
+        linter.feed(t, q)
+    return linter.finish()
+
+
+def lint(t, q, profile="stage", *, stage=None, start=None, recording=False, motif=None, source=None,
+         chunk: int = CHUNK) -> Report:
+    """Lint a trajectory.
+
+    Parameters
+    ----------
+    t : array-like, shape (N,), seconds, increasing
+    q : array-like, shape (N, 6), radians
+    profile : ``"stage"`` (default), ``"ur5e"`` or a :class:`Profile`
+    stage : the scene (:class:`Stage`; default stand, floor and active dancer zone)
+    start : the robot's current pose (6,) — assumed at rest — or ``(q, qd)``; checks the
+        first sample against it (position and velocity). None skips the check.
+    recording : the trajectory is a teach recording (hints point at ``breathless clean``)
+    motif : the :class:`Motif` it was sampled from (hints name its terms)
+    source : a name for the report (a file path)
+    """
+    t = np.asarray(t, dtype=float).reshape(-1)
+    q = np.asarray(q, dtype=float)
+    return lint_chunks(((t[i:i + chunk], q[i:i + chunk]) for i in range(0, t.size, chunk)), profile,
+                       stage=stage, start=start, recording=recording, motif=motif, source=source)
+
+
+def lint_motif(motif, profile="stage", rate: float = 500.0, **kwargs) -> Report:
+    """Lint a motif sampled at ``rate`` Hz; hints name the motif's terms."""
+    t, q = motif.sample(rate)
+    kwargs.setdefault("source", motif.source or motif.name)
+    return lint(t, q, profile, motif=motif, **kwargs)
+
+
+__all__ = ["Linter", "lint", "lint_chunks", "lint_motif", "CHUNK"]

@@ -1,0 +1,75 @@
+"""The live readout: closed-form peak bounds of a sinusoid motif and a traffic light.
+
+For a term ``A·e^(−λt)·cos(2πft + φ)`` the n-th derivative is
+``A·|s|ⁿ·e^(−λt)·cos(…)`` with ``s = −λ + 2πif``, so on [0, duration]
+
+    |θ⁽ⁿ⁾(t)| ≤ Σ_k |A_k| · |s_k|ⁿ · max(1, e^(−λ_k·duration))
+
+— exact for a single undamped term, an upper bound for several. Cheap enough to
+recompute on every slider move; the design notebook colours each joint:
+green below ``AMBER`` of the limit, amber up to the limit, red beyond.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..ur5e import JOINT_NAMES
+from .profiles import get_profile
+
+AMBER = 0.8
+"""Fraction of a limit at which a readout turns amber."""
+
+QUANTITIES = ("velocity", "acceleration", "jerk")
+
+
+def peak_bounds(motif) -> dict[str, np.ndarray]:
+    """Upper bounds of |velocity|, |acceleration|, |jerk| per joint: ``name → (6,)`` (rad/s, rad/s², rad/s³)."""
+    out = {k: np.zeros(6) for k in QUANTITIES}
+    for i, j in enumerate(JOINT_NAMES):
+        for term in motif.joints[j].terms:
+            s = math.hypot(term.decay, 2 * math.pi * term.freq)
+            env = max(1.0, math.exp(-term.decay * motif.duration))
+            for n, k in enumerate(QUANTITIES, start=1):
+                out[k][i] += abs(term.amp) * s**n * env
+    return out
+
+
+def status(value: float, limit: float) -> str:
+    """``"green"`` / ``"amber"`` / ``"red"`` for a value against its limit."""
+    if value > limit:
+        return "red"
+    return "amber" if value > AMBER * limit else "green"
+
+
+def readout(motif, profile="stage") -> dict:
+    """Per joint and quantity: bound, limit, ratio and status; plus the overall status.
+
+    ``{"joints": {joint: {quantity: {"bound", "limit", "ratio", "status"}}}, "status": worst}``
+    """
+    p = get_profile(profile)
+    bounds = peak_bounds(motif)
+    joints, worst = {}, "green"
+    rank = {"green": 0, "amber": 1, "red": 2}
+    for i, j in enumerate(JOINT_NAMES):
+        row = {}
+        for k in QUANTITIES:
+            b, lim = float(bounds[k][i]), float(getattr(p, k)[i])
+            st = status(b, lim)
+            row[k] = {"bound": b, "limit": lim, "ratio": b / lim, "status": st}
+            if rank[st] > rank[worst]:
+                worst = st
+        joints[j] = row
+    return {"joints": joints, "status": worst, "profile": p.name}
+
+
+def readout_text(motif, profile="stage") -> str:
+    """The readout as a small table, one joint a line (for notebooks and the terminal)."""
+    r = readout(motif, profile)
+    mark = {"green": "●", "amber": "◐", "red": "○!"}
+    lines = [f"{motif.name}: {r['status']} against {r['profile']}"]
+    for j, row in r["joints"].items():
+        cells = [f"{k[:3]} {v['bound']:6.2f}/{v['limit']:<6.4g}{mark[v['status']]:>2}" for k, v in row.items()]
+        lines.append(f"  {j:<13} " + "  ".join(cells))
+    return "\n".join(lines)

@@ -1,0 +1,118 @@
+"""What notebook 03 shows: findings over the joint curves, the offending pose in meshcat,
+and a pure ``fix`` function for the slider that repairs a motif term.
+
+matplotlib and meshcat are imported inside the functions (via :mod:`breathless_kit.preview`).
+"""
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import numpy as np
+
+from ..motif import JointMotion
+from ..ur5e import JOINT_NAMES
+from .lint import lint_motif
+
+JOINT_LINK = dict(zip(JOINT_NAMES, ("shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link",
+                                    "wrist_2_link", "wrist_3_link")))
+"""The link each joint turns (the one to colour for a joint finding)."""
+
+COLOURS = {"position": "#8e44ad", "velocity": "#e74c3c", "acceleration": "#e67e22", "jerk": "#f1c40f",
+           "tcp_speed": "#16a085", "self_collision": "#c0392b", "floor": "#7f8c8d", "stand": "#34495e",
+           "dancer_zone": "#d35400", "discontinuity": "#2c3e50", "stale_samples": "#95a5a6"}
+
+
+def offending_links(finding) -> list[str]:
+    """URDF links to highlight for a finding."""
+    if finding.links and finding.kind in ("self_collision", "floor", "stand", "dancer_zone"):
+        return [x for x in finding.links if x not in ("floor", "stand", "dancer_zone")]
+    if finding.joint:
+        return [JOINT_LINK[finding.joint]]
+    return ["wrist_3_link"]
+
+
+def worst_sample(report, t) -> tuple[int, object]:
+    """``(index into t, finding)``: the middle of the first finding's span (None, None if clean)."""
+    if report.ok:
+        return None, None
+    f = report.findings[0]
+    i = int(np.argmin(np.abs(np.asarray(t) - 0.5 * (f.t_start + f.t_end))))
+    return i, f
+
+
+def plot_findings(t, q, report, fig=None, title=None):
+    """The joint curves (t (N,) s, q (N, 6) rad) with each finding's span shaded: on its
+    joint's panel for joint checks, on every panel for the others. Returns the figure."""
+    from ..preview import plot_joints
+
+    fig = plot_joints(t, q, title=title or report.source, fig=fig)
+    axes = fig.axes[:6]
+    seen = set()
+    for f in report.findings:
+        panels = [axes[JOINT_NAMES.index(f.joint)]] if f.joint else axes
+        width = max(f.t_end - f.t_start, 0.02)
+        for ax in panels:
+            label = f.kind if f.kind not in seen else None
+            ax.axvspan(f.t_start, f.t_start + width, color=COLOURS.get(f.kind, "red"), alpha=0.3, label=label)
+            seen.add(f.kind)
+    if seen:
+        axes[0].legend(loc="upper right", fontsize="small")
+    return fig
+
+
+def violation_scene(report, t, q, stage=None, detail: float = 0.006):
+    """The stage at the first finding's pose with the offending links in red (a StageScene)."""
+    from ..preview import stage_scene
+    from ..preview.meshes import link_meshes
+    from ..preview.offline import import_meshcat
+
+    g = import_meshcat().geometry
+
+    i, f = worst_sample(report, t)
+    pose = np.asarray(q)[0 if i is None else i]
+    scene = stage_scene(q=pose, stage=stage, detail=detail)
+    if f is None:
+        return scene
+    red = set(offending_links(f))
+    robot = scene.vis["stage"]["robot"]
+    for k, part in enumerate(link_meshes(detail)):
+        if part.link in red:
+            robot[part.link][f"visual_{k}"].set_object(
+                g.TriangularMeshGeometry(part.vertices, part.faces),
+                g.MeshPhongMaterial(color=0xE0202A, flatShading=True, shininess=40))
+    return scene
+
+
+def with_term(motif, joint: str, index: int, amp: float | None = None, freq: float | None = None):
+    """The motif with term ``index`` of ``joint`` given a new amp and/or freq (Hz)."""
+    m = motif.joints[joint]
+    terms = list(m.terms)
+    old = terms[index]
+    terms[index] = dataclasses.replace(old, amp=old.amp if amp is None else float(amp),
+                                       freq=old.freq if freq is None else float(freq), beats=None)
+    return motif.with_joint(joint, JointMotion(m.offset, tuple(terms)))
+
+
+_FIELD = re.compile(r"^joints\.(\w+)\.(?:terms\[(\d+)\]\.(amp|freq)|(offset))$")
+
+
+def edit(motif, changes: dict):
+    """Apply edits written the way hints name them: ``{"joints.elbow.terms[0].amp": 0.1,
+    "joints.wrist_1.terms[0].freq": 0.5, "joints.elbow.offset": 2.0}``."""
+    for key, value in changes.items():
+        m = _FIELD.match(key)
+        if not m or m.group(1) not in JOINT_NAMES:
+            raise ValueError(f"{key!r}: write joints.<joint>.terms[<k>].amp|freq or joints.<joint>.offset")
+        joint, index, what, offset = m.groups()
+        if offset:
+            motif = motif.with_joint(joint, JointMotion(float(value), motif.joints[joint].terms))
+        else:
+            motif = with_term(motif, joint, int(index), **{what: value})
+    return motif
+
+
+def fix(motif, changes: dict, profile="stage"):
+    """The slider's pure update: ``(edited motif, its lint report)``; tests call it."""
+    fixed = edit(motif, changes)
+    return fixed, lint_motif(fixed, profile, source=f"{motif.name} (edited)")

@@ -1,0 +1,103 @@
+"""Music cues: each cue's audio starts with the cue (pygame's mixer).
+
+In CI the mixer runs on SDL's dummy driver (``SDL_AUDIODRIVER=dummy``), so nothing
+needs a sound card. :meth:`Player.start` returns the measured offset between the cue's
+start and the moment the mixer reports the song playing; the runner logs it.
+:func:`synth_song` writes the sample show's songs (nothing is downloaded).
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import time
+import wave
+from pathlib import Path
+
+import numpy as np
+
+SAMPLE_RATE = 22050
+
+
+def synth_song(path, seconds: float = 2.0, seed="song", rate: int = 8000) -> Path:
+    """A short mono 16-bit WAV: a seeded chord with a soft attack and release.
+
+    ``seconds`` length in s, ``rate`` samples per second. Same seed, same file.
+    """
+    rng = np.random.default_rng(int(hashlib.sha256(str(seed).encode()).hexdigest()[:8], 16))
+    root = 110.0 * 2 ** (rng.integers(0, 12) / 12)
+    t = np.arange(int(seconds * rate)) / rate
+    y = sum(np.sin(2 * np.pi * root * r * t) for r in (1.0, 1.25, 1.5, 2.0)) / 4
+    y *= 0.6 * np.minimum(1.0, np.minimum(t / 0.05, (seconds - t) / 0.3))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(rate)
+        w.writeframes((np.clip(y, -1, 1) * 32767).astype("<i2").tobytes())
+    return path
+
+
+class Player:
+    """One song at a time through ``pygame.mixer``. ``enabled=False`` plays nothing (and says so)."""
+
+    def __init__(self, enabled: bool = True):
+        self.enabled = enabled
+        self._ready = False
+        self.current: Path | None = None
+
+    def prepare(self):
+        """Open the mixer now (before the show), so the first cue's song starts without the set-up delay."""
+        if self.enabled:
+            self._init()
+
+    def _init(self):
+        if self._ready:
+            return
+        os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+        try:
+            import pygame
+        except ImportError:  # pragma: no cover - pygame is in environment.txt
+            raise RuntimeError("music cues need pygame: pip install 'pygame>=2.5,<3'") from None
+        if not pygame.mixer.get_init():
+            pygame.mixer.init(frequency=SAMPLE_RATE)
+        self._ready = True
+
+    def start(self, path, cue_started: float | None = None) -> dict:
+        """Start ``path`` (stopping any song playing). ``cue_started``: ``time.perf_counter()`` of the cue start.
+
+        Returns ``{"file", "offset_ms", "playing"}``: the measured delay from the cue's start until
+        the mixer reports the song busy (``playing`` False when it never did within 0.5 s).
+        """
+        cue_started = time.perf_counter() if cue_started is None else cue_started
+        if not self.enabled:
+            return {"file": str(path), "offset_ms": None, "playing": False, "skipped": True}
+        self._init()
+        import pygame
+
+        pygame.mixer.music.stop()
+        pygame.mixer.music.load(str(path))
+        pygame.mixer.music.play()
+        deadline = time.perf_counter() + 0.5
+        while not pygame.mixer.music.get_busy() and time.perf_counter() < deadline:
+            time.sleep(0.001)
+        playing = bool(pygame.mixer.music.get_busy())
+        self.current = Path(path)
+        return {"file": str(path), "offset_ms": round((time.perf_counter() - cue_started) * 1e3, 3),
+                "playing": playing}
+
+    def stop(self):
+        """Stop the song (at the end of its cue, on hold or stop)."""
+        if self._ready:
+            import pygame
+
+            pygame.mixer.music.stop()
+        self.current = None
+
+    def close(self):
+        if self._ready:
+            import pygame
+
+            pygame.mixer.music.stop()
+            pygame.mixer.quit()
+            self._ready = False

@@ -1,0 +1,356 @@
+"""The whole show as one 500 Hz timeline, checked before anything moves.
+
+:func:`compile_show` turns a :class:`~breathless_kit.show.sheet.CueSheet` into a
+:class:`CompiledShow`: per cue a planned entry transition (from the pose the previous
+cue ends in, by :func:`breathless_kit.safety.transition`) and a body (the motif
+variant, or a hold for the built-in sections whose motion a person makes). The
+timeline is never held whole: :meth:`CompiledShow.chunks` yields ``(t, q)`` blocks
+(``t`` shape (N,) s of show time, ``q`` shape (N, 6) rad) on one 2 ms grid, so eight
+hours lint in bounded memory. Every motif cue fades in from rest at its centre pose and
+out to rest there (:func:`fade_weight`, :data:`FADE` s), so cues join at rest and the
+runner can enter, hold or resume any cue through a rest-to-rest transition.
+
+Show-level checks (:func:`show_findings`): no song plays twice (an error), and a
+warning when more than :data:`RUN_LIMIT` high-energy or literal-labour cues run in a
+row (the performance alternated them). :func:`lint_sheet` is what ``breathless lint
+SHEET`` calls.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..errors import UserError
+from ..motif import DEFAULT_RATE
+from ..ur5e import HOME
+from .sheet import CueSheet, load_sheet
+
+LABOUR = frozenset({"stirring", "digging", "stacking", "hammering", "mopping", "wall_painting", "folding_laundry",
+                    "lightbulb", "picture_frames", "warehouse", "bartender_shake", "bartender_pour"})
+"""Library motifs that mime literal labour (the rest — wake_up, bow, waving, still — are gestures)."""
+
+HIGH_ENERGY_SPEED = 0.5
+"""A motif variant whose peak joint speed reaches this (rad/s) counts as high-energy."""
+
+RUN_LIMIT = 2
+"""More than this many high-energy (or labour) cues in a row draw a warning."""
+
+PARK = HOME.copy()
+"""Where the arm waits during a ``break``: the ready pose facing the audience, rad."""
+
+INTERACTIVE = ("teach", "force_hold", "tug_of_war", "wait_for_tap")
+
+FADE = 2.0
+"""Seconds over which a cue's motif fades in from rest and out to rest (shorter cues: a quarter)."""
+
+
+def fade_weight(t, seconds: float = FADE, total: float | None = None) -> np.ndarray:
+    """The quintic fade ``w(t)``, shape like ``t``: 0 → 1 over ``seconds`` (and 1 → 0 before ``total``).
+
+    ``w``, ``w'`` and ``w''`` vanish at both ends of each ramp, so ``c + w·(θ − c)`` starts
+    and ends at rest with zero acceleration whatever the motif θ does there.
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.clip(t / seconds, 0.0, 1.0)
+    w = x ** 3 * (10 - 15 * x + 6 * x ** 2)
+    if total is not None:
+        y = np.clip((total - t) / seconds, 0.0, 1.0)
+        w = w * y ** 3 * (10 - 15 * y + 6 * y ** 2)
+    return w
+
+
+@dataclass
+class ShowFinding:
+    """A show-level finding: ``severity`` "error" (blocks a strict run) or "warning"."""
+
+    kind: str
+    severity: str
+    cue: int | None
+    row: int | None
+    hint: str
+    t_start: float | None = None
+    t_end: float | None = None
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class CuePlan:
+    """One cue in the timeline. Times are show seconds; poses (6,) rad."""
+
+    cue: object
+    t0: float                 # start of the entry transition
+    entry: tuple              # (t, q) planned transition, local time from 0 (may be 1 sample)
+    body_t0: float            # start of the body (= t0 + entry length)
+    body_duration: float      # seconds, a multiple of the 2 ms period
+    q_start: np.ndarray
+    q_end: np.ndarray
+
+    @property
+    def end(self) -> float:
+        return self.body_t0 + self.body_duration
+
+    def repeats(self, rate: float = DEFAULT_RATE) -> np.ndarray:
+        """Start times (s, local) of the motif's repetitions, plus the end: a cue longer than its
+        motif plays it again (each time faded in and out), never past the motif's own duration."""
+        m = self.cue.material.loaded
+        n_total = int(round(self.body_duration * rate))
+        n_motif = int(math.floor(m.duration * rate + 1e-9)) if m is not None else n_total
+        reps = max(1, int(math.ceil(n_total / max(1, n_motif))))
+        return np.round(np.linspace(0, n_total, reps + 1)) / rate
+
+    def body(self, t_local) -> np.ndarray:
+        """Planned body positions (N, 6) rad at local times (s from the body's start)."""
+        t_local = np.atleast_1d(np.asarray(t_local, dtype=float))
+        m = self.cue.material.loaded
+        if m is not None:
+            edges = self.repeats()
+            k = np.clip(np.searchsorted(edges, t_local, side="right") - 1, 0, edges.size - 2)
+            tau, length = t_local - edges[k], (edges[k + 1] - edges[k])
+            c = m.centre()
+            w = fade_weight(tau, np.minimum(FADE, length / 4), length)
+            return c + w[:, None] * (m.positions(tau) - c)
+        return np.broadcast_to(self.q_start, (t_local.size, 6)).copy()
+
+    @property
+    def interactive(self) -> bool:
+        return self.cue.kind in INTERACTIVE
+
+
+@dataclass
+class CompiledShow:
+    """The checked show. ``plans`` in running order; ``findings`` the show-level ones."""
+
+    sheet: CueSheet
+    plans: list
+    rate: float = DEFAULT_RATE
+    findings: list = field(default_factory=list)
+
+    @property
+    def duration(self) -> float:
+        return self.plans[-1].end if self.plans else 0.0
+
+    def chunks(self, seconds: float = 20.0):
+        """Yield the timeline as ``(t, q)`` blocks of about ``seconds`` each (the last includes the end)."""
+        dt = 1.0 / self.rate
+        for k, plan in enumerate(self.plans):
+            et, eq = plan.entry
+            if et.size > 1:  # the transition without its last sample (= the body's first)
+                yield plan.t0 + et[:-1], eq[:-1]
+            n = int(round(plan.body_duration * self.rate))
+            last = k == len(self.plans) - 1
+            step = max(1, int(seconds * self.rate))
+            for i in range(0, n + (1 if last else 0), step):
+                j = min(i + step, n + (1 if last else 0))
+                tl = np.arange(i, j) * dt
+                yield plan.body_t0 + tl, plan.body(tl)
+
+    def cue_at(self, t: float) -> int:
+        """Index of the cue playing at show time ``t`` (s)."""
+        starts = [p.t0 for p in self.plans]
+        return max(0, int(np.searchsorted(starts, t, side="right")) - 1)
+
+    def summary(self) -> dict:
+        """Total time, cues, breaks and open-ended cues — what the operator reads before the show."""
+        cues = [p.cue for p in self.plans]
+        breaks = [c for c in cues if c.kind == "break"]
+        return {
+            "cues": len(cues),
+            "total_s": round(float(self.duration), 3),
+            "total": _hms(self.duration),
+            "breaks": len(breaks),
+            "break_s": round(float(sum(c.planned for c in breaks)), 3),
+            "open_ended": [c.index for c in cues if c.open_ended],
+            "music": sum(1 for c in cues if c.music),
+            "osc_cues": sum(1 for c in cues if c.osc),
+            "kinds": {k: sum(1 for c in cues if c.kind == k) for k in sorted({c.kind for c in cues})},
+        }
+
+
+def _hms(seconds: float) -> str:
+    s = int(round(seconds))
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+def _on_grid(t, q, rate):
+    """Resample a transition ``(t, q)`` to the show grid from 0 (it usually already is)."""
+    t = np.asarray(t, dtype=float).reshape(-1) - float(np.asarray(t).reshape(-1)[0])
+    q = np.asarray(q, dtype=float).reshape(-1, 6)
+    n = int(math.ceil(t[-1] * rate - 1e-6))
+    tn = np.arange(n + 1) / rate
+    if t.size == tn.size and np.allclose(t, tn, atol=1e-7):
+        return tn, q
+    return tn, np.column_stack([np.interp(tn, t, q[:, j]) for j in range(6)])
+
+
+def plan_transition(q_from, q_to, profile="stage", rate=DEFAULT_RATE):
+    """The entry transition ``(t, q)`` on the grid (one sample when already there)."""
+    q_from, q_to = np.asarray(q_from, float), np.asarray(q_to, float)
+    if np.abs(q_to - q_from).max() < 1e-9:
+        return np.zeros(1), q_to.reshape(1, 6).copy()
+    from ..safety import transition
+
+    t, q = transition(q_from, q_to, profile=profile)
+    return _on_grid(t, q, rate)
+
+
+def compile_show(sheet, profile="stage", start=None, rate=DEFAULT_RATE) -> CompiledShow:
+    """Plan every cue: entry transitions and bodies on one grid. ``start`` (6,) rad, default HOME.
+
+    ``sheet`` is a :class:`CueSheet` or a path to one.
+    """
+    if not isinstance(sheet, CueSheet):
+        sheet = load_sheet(sheet)
+    q = np.array(HOME if start is None else start, dtype=float)
+    plans, t = [], 0.0
+    transitions: dict = {}
+    for cue in sheet.cues:
+        m = cue.material.loaded
+        if m is not None:
+            target = m.centre()
+        elif cue.kind == "break":
+            target = PARK
+        else:
+            target = q
+        key = (tuple(np.round(q, 9)), tuple(np.round(target, 9)))
+        if key not in transitions:
+            transitions[key] = plan_transition(q, target, profile, rate)
+        et, eq = transitions[key]
+        n = max(1, int(round(cue.planned * rate)))
+        body_duration = n / rate
+        plan = CuePlan(cue=cue, t0=t, entry=(et, eq), body_t0=t + et[-1], body_duration=body_duration,
+                       q_start=np.array(target), q_end=np.array(target))
+        plan.q_end = plan.body([body_duration])[0]  # = q_start: every cue ends at rest where it began
+        plans.append(plan)
+        t, q = plan.end, plan.q_end
+    show = CompiledShow(sheet=sheet, plans=plans, rate=rate)
+    show.findings = show_findings(show)
+    return show
+
+
+# --- show-level checks ---------------------------------------------------------------
+
+def categories(plan: CuePlan) -> set:
+    """``{"labour", "high_energy"}`` subsets for one cue (built-ins have none)."""
+    m = plan.cue.material.loaded
+    if m is None:
+        return set()
+    out = set()
+    if plan.cue.material.motif in LABOUR:
+        out.add("labour")
+    t = np.linspace(0.0, min(plan.body_duration, m.duration), 2001)
+    if np.abs(m.derivative(t, 1)).max() >= HIGH_ENERGY_SPEED:
+        out.add("high_energy")
+    return out
+
+
+def show_findings(show: CompiledShow, run_limit: int = RUN_LIMIT) -> list:
+    """Songs played twice (errors) and runs of high-energy / labour cues (warnings)."""
+    out, songs = [], {}
+    for p in show.plans:
+        c = p.cue
+        if c.music is None:
+            continue
+        key = c.music.resolve()
+        if key in songs:
+            first = songs[key]
+            out.append(ShowFinding("song_repeated", "error", c.index, c.row,
+                                   f"cue {c.index + 1} (Sequence row {c.row}) plays {c.music.name}, already played "
+                                   f"by cue {first.index + 1} (row {first.row}); the show never repeats a song: "
+                                   "pick another or leave Music empty", p.t0, p.end))
+        else:
+            songs[key] = c
+    labels = {"high_energy": "high-energy", "labour": "literal-labour"}
+    for cat, label in labels.items():
+        run = []
+        for p in [*show.plans, None]:
+            if p is not None and cat in categories(p):
+                run.append(p)
+                continue
+            if len(run) > run_limit:
+                names = ", ".join(f"{r.cue.index + 1} {r.cue.label}" for r in run)
+                out.append(ShowFinding(f"{cat}_run", "warning", run[0].cue.index, run[0].cue.row,
+                                       f"{len(run)} {label} cues in a row (cues {names}); the performance "
+                                       f"alternated them: move one or put a gesture, teach or break between",
+                                       run[0].t0, run[-1].end))
+            run = []
+    return out
+
+
+# --- linting -------------------------------------------------------------------------
+
+@dataclass
+class ShowReport:
+    """Safety findings of the timeline plus show-level findings; ``ok`` when nothing blocks."""
+
+    source: str
+    safety: object                 # the safety layer's Report for the whole timeline
+    show_findings: list
+    summary: dict
+    cue_of: list = field(default_factory=list)   # cue index of each safety finding
+
+    @property
+    def findings(self) -> list:
+        return list(getattr(self.safety, "findings", [])) + list(self.show_findings)
+
+    @property
+    def errors(self) -> list:
+        return list(getattr(self.safety, "findings", [])) + [f for f in self.show_findings if f.severity == "error"]
+
+    @property
+    def ok(self) -> bool:
+        return not self.errors
+
+    def to_dict(self) -> dict:
+        safety = self.safety.to_dict() if hasattr(self.safety, "to_dict") else {}
+        return {"source": self.source, "ok": self.ok, "summary": self.summary, "safety": safety,
+                "safety_cues": self.cue_of, "show": [f.to_dict() for f in self.show_findings]}
+
+    def lines(self) -> list:
+        """Readable lines, one per finding, naming the cue and the sheet row."""
+        out = []
+        plans = self._plans
+        for f, k in zip(getattr(self.safety, "findings", []), self.cue_of):
+            cue = plans[k].cue if k is not None else None
+            where = f"cue {cue.index + 1} {cue.label} (Sequence row {cue.row})" if cue else "show"
+            joint = f" {f.joint}" if getattr(f, "joint", None) else ""
+            out.append(f"{self.source}: {where}: {f.kind}{joint} at {f.t_start:.3f}–{f.t_end:.3f} s: {f.hint}")
+        for f in self.show_findings:
+            out.append(f"{self.source}: {f.severity}: {f.hint}")
+        return out
+
+    _plans: list = field(default_factory=list, repr=False)
+
+
+def lint_show(show: CompiledShow, profile="stage", chunk_seconds: float = 20.0) -> ShowReport:
+    """Lint the whole timeline in chunks (bounded memory) plus the show-level checks."""
+    from ..safety import lint_chunks
+
+    report = lint_chunks(show.chunks(chunk_seconds), profile=profile, start=show.plans[0].entry[1][0]
+                         if show.plans else None)
+    cue_of = [show.cue_at(f.t_start) if f.t_start is not None else None for f in report.findings]
+    return ShowReport(source=show.sheet.source, safety=report, show_findings=list(show.findings),
+                      summary=show.summary(), cue_of=cue_of, _plans=show.plans)
+
+
+def lint_sheet(path, profile="stage") -> ShowReport:
+    """``breathless lint SHEET``: load, compile and lint a cue sheet; ``report.ok`` and ``report.lines()``."""
+    show = compile_show(load_sheet(path), profile=profile)
+    return lint_show(show, profile=profile)
+
+
+def require_clean(report: ShowReport):
+    """Strict policy before a show: raise :class:`ShowLintError` listing every blocking finding."""
+    if not report.ok:
+        lines = report.lines()
+        errors = [l for l in lines if ": warning:" not in l]
+        raise ShowLintError(f"{report.source}: the show does not pass the strict lint "
+                            f"({len(errors)} problem(s)); nothing moved:\n" + "\n".join(errors[:40])
+                            + ("\n…" if len(errors) > 40 else ""))
+
+
+class ShowLintError(UserError):
+    """The compiled show breaks the safety profile or a show-level rule."""

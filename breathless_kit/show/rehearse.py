@@ -1,0 +1,264 @@
+"""``breathless rehearse``: the whole show on the simulated robot, with faults, crash-proof.
+
+A parent process supervises a child runner process. The child runs the show on
+``connect("sim")`` (fast or real time) and plays the dancer's part (:class:`SimDancer`:
+it guides the arm in teach sections and pushes it at ``wait_for_tap`` cues). Faults
+are drawn at random show times (seeded): ``protective_stop``, ``disconnect`` and
+``timeout`` are injected into the simulated controller; ``crash`` is the parent
+killing the child (SIGKILL) once the saved show clock passes the crash time, then
+starting a new child that resumes from the saved state. The simulated arm's pose is
+part of that state (a real arm keeps its pose when the laptop dies).
+
+The report (``--report R.json``)::
+
+    {"cues_total", "cues_completed", "show_duration_s", "faults_injected", "faults_recovered",
+     "max_resume_jump_rad", "lint_violations", "log", ...}
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import UserError
+from .state import load_state, read_log
+
+FAULT_KINDS = ("protective_stop", "disconnect", "crash", "timeout")
+
+
+def parse_faults(text: str | None) -> dict:
+    """``"protective_stop:3,crash:2"`` → ``{"protective_stop": 3, "crash": 2}``."""
+    out = {}
+    if not text:
+        return out
+    for part in str(text).split(","):
+        if not part.strip():
+            continue
+        kind, sep, n = part.strip().partition(":")
+        if kind not in FAULT_KINDS:
+            raise UserError(f"--faults {text}: unknown fault {kind!r}; use {', '.join(FAULT_KINDS)} (e.g. crash:2)")
+        try:
+            count = int(n) if sep else 1
+            if count < 0:
+                raise ValueError
+        except ValueError:
+            raise UserError(f"--faults {text}: {part.strip()!r} needs a count, e.g. {kind}:2") from None
+        out[kind] = out.get(kind, 0) + count
+    return out
+
+
+def fault_times(counts: dict, duration: float, seed: int = 0) -> list:
+    """``[(show_time_s, kind), …]`` sorted: uniform over 3–97 % of the show, at least 1 % apart."""
+    rng = np.random.default_rng(seed)
+    kinds = [k for k in FAULT_KINDS for _ in range(counts.get(k, 0))]
+    rng.shuffle(kinds)
+    n = len(kinds)
+    for _ in range(1000):
+        t = np.sort(rng.uniform(0.03, 0.97, n)) * duration
+        if n < 2 or np.diff(t).min() > 0.01 * duration:
+            break
+    return [(float(ti), k) for ti, k in zip(t, kinds)] if n else []
+
+
+class SimDancer:
+    """The dancer's part on the simulated robot.
+
+    Teach: she guides the arm through a gesture (the sim's scripted hand-guiding). Tap cue:
+    a firm push a few seconds in. Force hold and tug of war: she holds the flange, so the
+    arm does not creep under the sensor's offset — a steady counter-force equal to the
+    reading before the section (force mode moves the arm by what the sensor reads).
+    """
+
+    def __init__(self, seed: int = 0):
+        self.rng = np.random.default_rng(seed)
+
+    def before(self, kind: str, robot, seconds: float):
+        from ..robot.sim import hand_guiding
+
+        if not hasattr(robot, "guide"):
+            return
+        if kind == "teach":
+            robot.guide(*hand_guiding(seconds, seed=int(self.rng.integers(1 << 30)), amplitude=0.25))
+        elif kind == "wait_for_tap":
+            robot.push(at=robot.state().timestamp + float(self.rng.uniform(1.0, min(6.0, max(1.5, seconds / 3)))))
+        elif kind in ("force_hold", "tug_of_war"):
+            f = np.mean([robot.state().tcp_force[:3] for _ in range(50)], axis=0)
+            size = float(np.linalg.norm(f))
+            if size > 1e-3:
+                robot.push(at=robot.state().timestamp, peak=size, rise=0.01, hold=seconds + 1.0, direction=-f)
+
+
+# --- the parent ----------------------------------------------------------------------
+
+def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, display=None,
+             workdir=None, osc=None, poll: float = 0.01, quiet: bool = True) -> dict:
+    """Rehearse ``sheet`` on the simulated robot; returns (and writes to ``report``) the report dict."""
+    from .compile import compile_show
+    from .sheet import load_sheet
+
+    counts = parse_faults(faults) if isinstance(faults, (str, type(None))) else dict(faults)
+    sheet_obj = load_sheet(sheet)
+    show = compile_show(sheet_obj)
+    # a tap can come early: draw the times within the show's shortest possible length
+    shortest = show.duration - sum(p.body_duration - 1.0 for p in show.plans if p.cue.kind == "wait_for_tap")
+    plan = fault_times(counts, shortest, seed)
+    workdir = Path(workdir) if workdir else Path(tempfile.mkdtemp(prefix="breathless-rehearsal-"))
+    workdir.mkdir(parents=True, exist_ok=True)
+    state_path, log_path = workdir / "state.json", workdir / "show.jsonl"
+    for p in [state_path, log_path, *workdir.glob("state.teach*.npy")]:
+        p.unlink(missing_ok=True)
+    config = {"sheet": str(Path(sheet).resolve()), "fast": fast, "seed": seed, "faults": plan,
+              "state": str(state_path), "log": str(log_path), "display": display, "osc": osc}
+    (workdir / "rehearsal.json").write_text(json.dumps(config, indent=1))
+    crashes = [t for t, k in plan if k == "crash"]
+    wall0, runs = time.perf_counter(), 0
+    env = dict(os.environ)
+    if fast:
+        env.setdefault("SDL_AUDIODRIVER", "dummy")
+    while True:
+        runs += 1
+        child = subprocess.Popen([sys.executable, "-m", "breathless_kit.show.rehearse", "--child",
+                                  str(workdir / "rehearsal.json")], env=env,
+                                 stdout=subprocess.DEVNULL if quiet else None, stderr=subprocess.PIPE)
+        killed = False
+        while child.poll() is None:
+            time.sleep(poll)
+            if crashes:
+                try:
+                    st = load_state(state_path)
+                except UserError:
+                    st = None  # being replaced this instant
+                if st is not None and st.show_time >= crashes[0] and st.phase not in ("done", "stopped"):
+                    child.send_signal(signal.SIGKILL)
+                    child.wait()
+                    killed = True
+                    st = load_state(state_path)   # what the dead runner left (it may have saved once more)
+                    with open(log_path, "a", encoding="utf-8") as f:
+                        f.write(json.dumps({"t_wall": time.time(), "event": "fault", "kind": "crash",
+                                            "injected": True, "cue": st.cue, "position": st.position,
+                                            "show_time": st.show_time, "planned_at": crashes[0]}) + "\n")
+                    crashes.pop(0)
+        err = child.stderr.read().decode(errors="replace") if child.stderr else ""
+        if killed:
+            continue
+        if child.returncode != 0:
+            raise UserError(f"rehearsal of {sheet}: the runner stopped (exit {child.returncode}):\n"
+                            + err.strip()[-2000:])
+        break
+    out = build_report(show, log_path, state_path, wall_s=time.perf_counter() - wall0, runs=runs)
+    out["faults_planned"] = [{"show_time_s": round(t, 3), "kind": k} for t, k in plan]
+    if report:
+        Path(report).parent.mkdir(parents=True, exist_ok=True)
+        Path(report).write_text(json.dumps(out, indent=1))
+    return out
+
+
+def build_report(show, log_path, state_path, wall_s=None, runs=None) -> dict:
+    """The rehearsal report from the show log and the final state."""
+    events = read_log(log_path)
+    state = load_state(state_path)
+    completed = {e["cue"] for e in events if e["event"] == "cue_end" and e.get("completed")}
+    faults = [e for e in events if e["event"] == "fault"]
+    recovered = [e for e in events if e["event"] == "recovered"]
+    jumps = [e["jump_rad"] for e in events if e["event"] == "resume" and e.get("kind") != "hold"]
+    lint = next((e for e in events if e["event"] == "lint"), {})
+    audio = [e["offset_ms"] for e in events if e["event"] == "audio" and e.get("offset_ms") is not None]
+    by_kind = {}
+    for e in faults:
+        by_kind.setdefault(e["kind"], [0, 0])[0] += 1
+    for e in recovered:
+        by_kind.setdefault(e["kind"], [0, 0])[1] += 1
+    return {
+        "cues_total": len(show.plans),
+        "cues_completed": len(completed),
+        "show_duration_s": round(state.show_time, 3) if state else 0.0,
+        "faults_injected": sum(1 for e in faults if e.get("injected")),
+        "faults_recovered": len(recovered),
+        "max_resume_jump_rad": float(max(jumps)) if jumps else 0.0,
+        "lint_violations": int(lint.get("safety_violations", 0)) + int(lint.get("show_errors", 0)),
+        "log": str(log_path),
+        "faults_by_kind": {k: {"injected": v[0], "recovered": v[1]} for k, v in sorted(by_kind.items())},
+        "finished": bool(state and state.phase == "done"),
+        "wall_s": None if wall_s is None else round(wall_s, 3),
+        "runner_runs": runs,
+        "audio_offset_ms_max": max(audio) if audio else None,
+        "lint_warnings": lint.get("warnings", []),
+        "summary": show.summary(),
+    }
+
+
+# --- the child -----------------------------------------------------------------------
+
+def child_main(config_path) -> int:
+    """One runner process: resume the saved state (if any) and run to the end."""
+    from ..robot import connect
+    from .audio import Player
+    from .compile import compile_show
+    from .display import CueDisplay
+    from .lighting import Lighting
+    from .runner import Runner
+
+    cfg = json.loads(Path(config_path).read_text())
+    show = compile_show(cfg["sheet"])
+    saved = load_state(cfg["state"])
+    runs = saved.runs if saved else 0
+    q0 = saved.robot_q if saved and saved.robot_q else None
+
+    def robot():
+        return connect("sim", q0=q0, realtime=not cfg["fast"], seed=cfg["seed"] * 1000 + runs)
+
+    runner = Runner(show, robot, cfg["state"], cfg["log"], auto=True, dancer=SimDancer(cfg["seed"] * 7 + runs),
+                    audio=Player(enabled=True), lighting=Lighting(cfg.get("osc")),
+                    faults=[(t, k) for t, k in cfg["faults"] if k != "crash"],
+                    save_every=1.0 if cfg["fast"] else 0.25, durable=not cfg["fast"])
+    display = None
+    if cfg.get("display") is not None:
+        display = CueDisplay(runner.status, port=int(cfg["display"])).start()
+    try:
+        runner.run()
+    finally:
+        runner.log.close()
+        runner.audio.close()
+        if display:
+            display.close()
+    return 0
+
+
+def demo_section(out_dir) -> str:
+    """The rehearsal for the demo gallery: the 8-hour workday with 11 faults (the short show under CI).
+
+    Writes ``rehearsal.json`` into ``out_dir`` and returns an HTML fragment with the report.
+    """
+    from html import escape
+
+    from ..ci import shorten
+
+    root = Path(__file__).resolve().parents[2] / "media" / "show"
+    sheet = root / shorten("workday", "short")
+    faults = shorten("protective_stop:3,disconnect:3,crash:3,timeout:2", "protective_stop:1,crash:1")
+    out_dir = Path(out_dir)
+    rep = rehearse(sheet, fast=True, faults=faults, seed=1, report=out_dir / "rehearsal.json",
+                   workdir=out_dir / "rehearsal")
+    rep["log"] = "rehearsal/show.jsonl"
+    (out_dir / "rehearsal.json").write_text(json.dumps(rep, indent=1))
+    rows = "".join(f"<tr><th>{escape(k)}</th><td>{escape(str(rep[k]))}</td></tr>" for k in
+                   ("cues_total", "cues_completed", "show_duration_s", "faults_injected", "faults_recovered",
+                    "max_resume_jump_rad", "lint_violations", "wall_s"))
+    return (f'<section id="rehearsal"><h2>Dress rehearsal: {escape(sheet.name)} '
+            f'({escape(rep["summary"]["total"])} of show, faults {escape(faults)})</h2>'
+            f'<table>{rows}</table><p><a href="rehearsal.json">report</a> · '
+            f'<a href="rehearsal/show.jsonl">show log</a></p></section>')
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--child":
+        sys.exit(child_main(sys.argv[2]))
+    print("usage: breathless rehearse SHEET (this module's --child is for the supervisor)", file=sys.stderr)
+    sys.exit(2)

@@ -1,0 +1,210 @@
+"""How each kind of cue moves the arm, for :class:`~breathless_kit.show.runner.Runner`.
+
+- motif cues and holds (``still``, ``break``): the body as streams that each start and
+  end at rest — one per repetition of the motif, or per :data:`HOLD_SEGMENT` of a hold —
+  so memory stays bounded however long the cue; resuming inside one blends in from rest
+  (:func:`reentry`);
+- ``teach``: record (the robot's teach mode), clean, lint strictly, save, replay
+  (forwards, backwards, … to fill the cue); an unsafe recording is never replayed;
+- ``force_hold``, ``tug_of_war``, ``wait_for_tap``: the robot's own sections.
+
+Music and lighting start with the cue. The position in the cue and the show clock are
+kept in the runner's state, saved every ``save_every`` show seconds.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .compile import FADE
+
+HOLD_SEGMENT = 60.0
+"""Seconds per stream while holding still (breaks, built-in still): the arm is at rest throughout."""
+
+
+def reentry(plan, position: float, seconds: float = FADE, rate: float = 500.0, end: float | None = None):
+    """The cue body from ``position`` to ``end`` (s, default the body's end), blended in from rest.
+
+    q(τ) = q_p + w(τ)·(body(p + τ) − q_p) with the quintic fade ``w`` over ``seconds``:
+    starts at the pose of the body at ``position`` with zero velocity and acceleration.
+    Returns ``(t, q)``: t shape (N,) s local to the body, q shape (N, 6) rad.
+    """
+    from .compile import fade_weight
+
+    n_end = int(round((plan.body_duration if end is None else end) * rate))
+    k0 = int(round(position * rate))
+    t = np.arange(k0, max(n_end, k0) + 1) / rate
+    q = plan.body(t)
+    if k0 > 0 and plan.cue.material.loaded is not None:
+        w = fade_weight(t - t[0], seconds)
+        q = q[0] + w[:, None] * (q - q[0])
+    return t, q
+
+
+def segments(plan, rate: float = 500.0) -> np.ndarray:
+    """Times (s, local) where the body is at rest and a stream may end: repetition edges, or every
+    :data:`HOLD_SEGMENT` s of a hold. Includes 0 and the end."""
+    if plan.cue.material.loaded is not None:
+        return plan.repeats(rate)
+    n = int(round(plan.body_duration * rate))
+    step = int(HOLD_SEGMENT * rate)
+    return np.unique(np.append(np.arange(0, n, step), n)) / rate
+
+
+def replay(q, seconds: float, rate: float = 500.0):
+    """A recording ``q`` (N, 6) rad played forwards, backwards, forwards … for ``seconds``.
+
+    Returns ``(t, q)`` from t = 0 at ``rate``; turns happen on a sample, so the path is
+    continuous (the lint of the whole replay decides whether it is smooth enough).
+    """
+    n = int(round(seconds * rate)) + 1
+    loop = np.vstack([q, q[-2:0:-1]]) if len(q) > 2 else q
+    reps = int(np.ceil(n / len(loop)))
+    return np.arange(n) / rate, np.tile(loop, (reps, 1))[:n]
+
+
+class CuePlayer:
+    """The runner's cue-playing half (a mixin: it uses the runner's robot, state, log and lock)."""
+
+    def _target(self, plan, position):
+        if plan.cue.kind == "teach" and position > 0 and self._recording(plan) is not None:
+            t, q = self._replay(plan)
+            return q[self._replay_index(plan, t)]
+        t, q = reentry(plan, position, rate=self.show.rate, end=position)
+        return q[0]
+
+    def _start_media(self, cue):
+        started = time.perf_counter()
+        if cue.music is not None:
+            try:
+                r = self.audio.start(cue.music, cue_started=started)
+                self.log.write("audio", cue=cue.index, **r)
+            except Exception as e:  # noqa: BLE001 - a sound problem never stops the show
+                self.log.write("audio_error", cue=cue.index, file=str(cue.music), message=str(e))
+        if cue.osc:
+            try:
+                sent = self.lighting.fire(cue.osc)
+                self.log.write("lighting", cue=cue.index, text=cue.lighting, messages=sent)
+            except OSError as e:
+                self.log.write("lighting_error", cue=cue.index, message=str(e))
+
+    def _stream_body(self, plan):
+        """The body as one stream per segment (each starts and ends at rest): bounded memory."""
+        rate = self.show.rate
+        edges = segments(plan, rate)
+        for a, b in zip(edges[:-1], edges[1:]):
+            p = self.state.position
+            if b <= p + 0.5 / rate and b < edges[-1]:
+                continue
+            if p > a + 0.5 / rate:                  # resuming inside this segment: blend in from rest
+                t, q = reentry(plan, p, seconds=max(min(FADE, b - p), 1.0 / rate), rate=rate, end=b)
+            else:
+                start = a + (1.0 / rate if a > 0 else 0.0)   # the previous stream ended on sample a
+                t = np.arange(int(round(start * rate)), int(round(b * rate)) + 1) / rate
+                q = plan.body(t)
+            self._stream(t, q, 0.0)
+            with self._lock:
+                self.state.position = float(b)
+
+    def _stream(self, t, q, offset):
+        """Play ``(t, q)`` as one stream; the position in the cue is ``offset + t_i`` (s)."""
+        t0_show = self.state.show_time
+        self._next_save = offset + t[0] + self.save_every
+        dt = 1.0 / self.show.rate
+
+        def on_sample(i, ti, qi):
+            if ti + offset >= self._next_save:
+                with self._lock:
+                    self.state.position = float(ti + offset)
+                    self.state.show_time = t0_show + (i + 1) * dt
+                self._next_save = ti + offset + self.save_every
+                self._save()
+
+        try:
+            stats = self.robot.play(t, q, stop=self.interrupt, on_sample=on_sample)
+        except Exception as e:
+            self._played(t, offset, getattr(e, "stats", None), t0_show)
+            raise
+        self._played(t, offset, stats, t0_show)
+        if stats.stopped_early:
+            self._check_commands()
+
+    def _played(self, t, offset, stats, t0_show):
+        """After a stream (complete, stopped or faulted): position and show time from what was sent."""
+        sent = getattr(stats, "samples_sent", 0) or 0
+        with self._lock:
+            if sent:
+                self.state.position = float(t[min(sent, len(t)) - 1] + offset)
+                self.state.show_time = t0_show + sent / self.show.rate
+        self._tick()
+        self._save()
+
+    def _interactive(self, plan):
+        cue, r = plan.cue, self.robot
+        seconds = plan.body_duration
+        if self.dancer is not None:
+            self.dancer.before(cue.kind, r, seconds)
+        if cue.kind == "force_hold":
+            r.force_hold(seconds, damping=cue.material.args.get("damping", 0.2))
+        elif cue.kind == "tug_of_war":
+            r.tug_of_war(seconds)
+        else:
+            ev = r.wait_for_tap(threshold=cue.material.args.get("threshold", 20.0), timeout=seconds)
+            self.log.write("tap", cue=cue.index, tapped=ev is not None,
+                           waited_s=None if ev is None else round(ev.waited_s, 3),
+                           force_n=None if ev is None else round(ev.force, 2))
+        with self._lock:
+            self.state.position = plan.body_duration
+        self._tick()
+        self._save()
+
+    # teach: record, clean, lint, replay ------------------------------------------------
+    def _rec_path(self, plan) -> Path:
+        return self.state_path.with_name(f"{self.state_path.stem}.teach{plan.cue.index:03d}.npy")
+
+    def _recording(self, plan):
+        p = self._rec_path(plan)
+        return np.load(p) if p.exists() else None
+
+    def _replay(self, plan):
+        """The replay ``(t, q)`` of the saved recording (see :func:`replay`)."""
+        seconds = plan.cue.material.args.get("seconds", 10.0)
+        return replay(self._recording(plan)[:, 1:], plan.body_duration - seconds, self.show.rate)
+
+    def _replay_index(self, plan, t):
+        seconds = plan.cue.material.args.get("seconds", 10.0)
+        k0 = int(round(max(0.0, self.state.position - seconds) * self.show.rate))
+        return min(k0, len(t) - 1)
+
+    def _teach(self, plan):
+        from ..safety import clean_recording, lint
+
+        cue, r = plan.cue, self.robot
+        seconds = cue.material.args.get("seconds", 10.0)
+        if self._recording(plan) is None:
+            if self.dancer is not None:
+                self.dancer.before("teach", r, seconds)
+            t, q = r.teach(seconds)
+            t, q = clean_recording(t, q)
+            tr, qr = replay(q, plan.body_duration - seconds, self.show.rate)
+            report = lint(tr, qr, profile=self.profile, recording=True, source=f"teach cue {cue.index + 1}")
+            ok = report.ok
+            if not ok:  # never replay an unsafe recording: hold still instead
+                q = np.repeat(q[:1], len(q), axis=0)
+            np.save(self._rec_path(plan), np.column_stack([np.arange(len(q)) / self.show.rate, q]))
+            self.log.write("teach_recorded", cue=cue.index, seconds=round(len(q) / self.show.rate, 3), ok=ok,
+                           findings=[f.hint for f in report.findings[:5]])
+            with self._lock:
+                self.state.position = seconds
+            self._tick()
+            self._save()
+        t, q = self._replay(plan)
+        k0 = self._replay_index(plan, t)
+        self.robot.move_to(q[k0])
+        self._tick()
+        self._stream(t[k0:], q[k0:], seconds)
+        with self._lock:
+            self.state.position = plan.body_duration
+        self._save()

@@ -1,0 +1,455 @@
+"""Cue sheets: the running order of a show, as the performance kept it in Google Sheets.
+
+Two tabs:
+
+- **Material** — ``Name, Motif, Args``: a named variant of a motif file in ``motifs/``
+  or of a built-in section (:data:`BUILTINS`); ``Args`` is ``key:value,key:value`` or
+  ``None`` (``speed:1.2`` scales time, ``amp:0.8`` amplitude, ``facing:dancer``,
+  ``seconds:6``).
+- **Sequence** — ``Material, Duration, Music, Lighting, Notes``: the running order.
+  ``Duration`` in seconds (``90``, ``1:30`` or ``1:00:00``; empty = until the operator's
+  GO or a tap), ``Music`` an audio file next to the sheet (optional), ``Lighting`` free
+  text and/or OSC messages (``Dawn wash; /eos/cue/1/fire``), ``Notes`` for the dancer.
+
+A sheet is an ``.xlsx`` with the two tabs, or a folder with the two CSV exports named
+as Google Sheets names them (``<Document> - Material.csv``) or ``Material.csv``.
+Reading collects every problem (tab, row, column and the fix) into one
+:class:`SheetError`. Row numbers are the spreadsheet's (the header is row 1).
+"""
+from __future__ import annotations
+
+import csv
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import UserError
+from ..motif import FACINGS, Motif, load_motif, motif_files, parse_facing
+
+BUILTINS = ("teach", "force_hold", "tug_of_war", "wait_for_tap", "still", "break")
+"""Sections that are not motif files. ``still`` uses ``motifs/still.yaml`` when present."""
+
+MOTIF_ARGS = ("speed", "amp", "facing", "seconds")
+BUILTIN_ARGS = {
+    "teach": ("seconds",),            # seconds recorded, then replayed
+    "force_hold": ("seconds", "damping"),
+    "tug_of_war": ("seconds",),
+    "wait_for_tap": ("seconds", "threshold"),  # seconds = time-out
+    "still": ("seconds",),
+    "break": ("seconds",),
+}
+MUSIC_SUFFIXES = (".wav", ".ogg", ".mp3", ".flac")
+MATERIAL_COLUMNS = ("Name", "Motif", "Args")
+SEQUENCE_COLUMNS = ("Material", "Duration", "Music", "Lighting", "Notes")
+TEACH_SECONDS = 10.0
+
+
+class SheetError(UserError):
+    """A cue sheet that cannot be used; the message lists every problem found."""
+
+
+@dataclass(frozen=True)
+class OscMessage:
+    """One OSC message from a Lighting cell: ``/eos/cue/1/fire`` or ``/light 0.5 warm``."""
+
+    address: str
+    args: tuple = ()
+
+
+@dataclass(frozen=True)
+class Material:
+    """A named variant: ``motif`` is a library motif name or a built-in section."""
+
+    name: str
+    motif: str
+    args: dict
+    row: int | None = None
+    loaded: Motif | None = None  # the motif file with the variant applied (None for built-ins)
+
+    @property
+    def builtin(self) -> bool:
+        return self.loaded is None
+
+
+@dataclass(frozen=True)
+class Cue:
+    """One row of the Sequence tab. ``duration`` None = until GO (or a tap)."""
+
+    index: int
+    material: Material
+    duration: float | None
+    music: Path | None = None
+    lighting: str = ""
+    osc: tuple = ()
+    notes: str = ""
+    row: int | None = None
+
+    @property
+    def kind(self) -> str:
+        """``"motif"`` or the built-in name."""
+        return "motif" if self.material.loaded is not None else self.material.motif
+
+    @property
+    def label(self) -> str:
+        return self.material.name
+
+    @property
+    def planned(self) -> float:
+        """Seconds this cue is planned to take (open-ended cues: their default length)."""
+        if self.duration is not None:
+            return self.duration
+        m = self.material
+        if m.loaded is not None:
+            return m.loaded.duration
+        seconds = m.args.get("seconds")
+        if m.motif == "teach":
+            return 2 * (seconds or TEACH_SECONDS)
+        return seconds if seconds is not None else 30.0
+
+    @property
+    def open_ended(self) -> bool:
+        """True when the cue ends on the operator's GO (or a tap) instead of a duration."""
+        m = self.material
+        return self.duration is None and m.loaded is None and "seconds" not in m.args and m.motif != "teach"
+
+
+@dataclass
+class CueSheet:
+    """A parsed sheet: materials by name and the cues in running order."""
+
+    source: str
+    materials: dict
+    cues: list
+    motifs_folder: Path | None = None
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def planned_seconds(self) -> float:
+        return sum(c.planned for c in self.cues)
+
+
+# --- reading tables -------------------------------------------------------------------
+
+def _norm(header) -> str:
+    return str(header or "").strip().lower()
+
+
+def read_tables(path) -> tuple[str, dict]:
+    """``(source, {"Material": rows, "Sequence": rows})`` where rows are ``(row_number, {column: value})``."""
+    path = Path(path)
+    if not path.exists():
+        raise SheetError(f"{path}: no such cue sheet; give an .xlsx or a folder with Material.csv and Sequence.csv")
+    if path.is_dir():
+        return _read_csv_folder(path)
+    if path.suffix.lower() == ".xlsx":
+        return _read_xlsx(path)
+    if path.suffix.lower() == ".csv":
+        return _read_csv_folder(path.parent, prefer=path.name)
+    raise SheetError(f"{path}: unknown cue sheet format {path.suffix!r}; give an .xlsx or a folder of CSV exports")
+
+
+def _rows(source: str, tab: str, rows: list) -> list:
+    """Header + data rows → [(row_number, {Column: value})], dropping fully empty rows."""
+    if not rows:
+        raise SheetError(f"{source}: tab {tab} is empty; its first row must be the column names")
+    header = [str(h).strip() if h is not None else "" for h in rows[0]]
+    out = []
+    for n, values in enumerate(rows[1:], start=2):
+        values = list(values) + [None] * (len(header) - len(values))
+        if all(v is None or str(v).strip() == "" for v in values):
+            continue
+        out.append((n, {h: v for h, v in zip(header, values) if h}))
+    return [("header", header)] + out
+
+
+def _read_xlsx(path: Path):
+    import openpyxl
+
+    try:
+        wb = openpyxl.load_workbook(path, read_only=True, data_only=True)
+    except Exception as e:  # openpyxl raises many kinds for a broken file
+        raise SheetError(f"{path}: not a readable .xlsx workbook ({e})") from None
+    tabs = {}
+    names = {n.strip().lower(): n for n in wb.sheetnames}
+    for tab in ("Material", "Sequence"):
+        if tab.lower() not in names:
+            raise SheetError(f"{path}: no tab {tab!r} (tabs: {', '.join(wb.sheetnames)}); "
+                             "a cue sheet needs the tabs Material and Sequence")
+        tabs[tab] = _rows(str(path), tab, list(wb[names[tab.lower()]].iter_rows(values_only=True)))
+    wb.close()
+    return str(path), tabs
+
+
+def _csv_pair(folder: Path, prefer: str | None = None):
+    plain = {t: folder / f"{t}.csv" for t in ("Material", "Sequence")}
+    if all(p.exists() for p in plain.values()):
+        return plain
+    docs = sorted({p.name[: -len(" - Material.csv")] for p in folder.glob("* - Material.csv")}
+                  & {p.name[: -len(" - Sequence.csv")] for p in folder.glob("* - Sequence.csv")})
+    if prefer:
+        docs = [d for d in docs if prefer.startswith(d + " - ")] or docs
+    if len(docs) == 1:
+        return {t: folder / f"{docs[0]} - {t}.csv" for t in ("Material", "Sequence")}
+    if len(docs) > 1:
+        raise SheetError(f"{folder}: several cue sheets ({'; '.join(docs)}); give one of the CSV files "
+                         "or keep one document per folder")
+    raise SheetError(f"{folder}: no cue sheet here; export the tabs as '<Document> - Material.csv' and "
+                     "'<Document> - Sequence.csv' (File > Download > CSV in Google Sheets) or name them "
+                     "Material.csv and Sequence.csv")
+
+
+def _read_csv_folder(folder: Path, prefer: str | None = None):
+    tabs = {}
+    for tab, p in _csv_pair(folder, prefer).items():
+        try:
+            with p.open(newline="", encoding="utf-8-sig") as f:
+                rows = [[c if c != "" else None for c in r] for r in csv.reader(f)]
+        except UnicodeDecodeError:
+            raise SheetError(f"{p}: not UTF-8 text; export the tab again as CSV") from None
+        tabs[tab] = _rows(str(p), tab, rows)
+    return str(folder), tabs
+
+
+# --- parsing values -------------------------------------------------------------------
+
+def parse_seconds(value) -> float | None:
+    """Seconds from ``90``, ``"90"``, ``"1:30"``, ``"1:00:00"``; None for empty. ValueError otherwise."""
+    if value is None or (isinstance(value, str) and value.strip() == ""):
+        return None
+    if isinstance(value, bool):
+        raise ValueError(value)
+    if isinstance(value, (int, float)):
+        x = float(value)
+    else:
+        text = value.strip().lower().removesuffix("s").strip()
+        if ":" in text:
+            parts = text.split(":")
+            if len(parts) > 3 or not all(re.fullmatch(r"\d+(\.\d+)?", p) for p in parts):
+                raise ValueError(value)
+            x = 0.0
+            for p in parts:
+                x = x * 60 + float(p)
+        else:
+            x = float(text)
+    if not math.isfinite(x) or x <= 0:
+        raise ValueError(value)
+    return x
+
+
+def parse_args(text) -> dict:
+    """``"speed:1.2,amp:0.8"`` → ``{"speed": "1.2", "amp": "0.8"}``; ``None``/empty → {}. ValueError on a bad pair."""
+    if text is None:
+        return {}
+    text = str(text).strip()
+    if text == "" or text.lower() == "none":
+        return {}
+    out = {}
+    for part in text.split(","):
+        if not part.strip():
+            continue
+        key, sep, value = part.partition(":")
+        if not sep or not key.strip() or not value.strip():
+            raise ValueError(f"{part.strip()!r} is not key:value")
+        if key.strip() in out:
+            raise ValueError(f"{key.strip()!r} is given twice")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def parse_lighting(text) -> tuple[str, tuple]:
+    """``(text, osc_messages)``: parts split on ``;``; a part starting with ``/`` is ``address arg …``."""
+    text = "" if text is None else str(text).strip()
+    messages = []
+    for part in text.split(";"):
+        part = part.strip()
+        if not part.startswith("/"):
+            continue
+        address, *args = part.split()
+        if not re.fullmatch(r"(/[^\s/#*,?\[\]{}]+)+", address):
+            raise ValueError(f"{address!r} is not an OSC address like /eos/cue/1/fire")
+        messages.append(OscMessage(address, tuple(_osc_arg(a) for a in args)))
+    return text, tuple(messages)
+
+
+def _osc_arg(a: str):
+    for kind in (int, float):
+        try:
+            return kind(a)
+        except ValueError:
+            pass
+    return a
+
+
+# --- the sheet ------------------------------------------------------------------------
+
+def find_motifs_folder(sheet_path) -> Path | None:
+    """``motifs/`` beside the sheet or in one of its parent folders, else in the working folder."""
+    p = Path(sheet_path).resolve()
+    for d in [p if p.is_dir() else p.parent, *p.parents]:
+        if (d / "motifs").is_dir():
+            return d / "motifs"
+    return Path("motifs") if Path("motifs").is_dir() else None
+
+
+def load_sheet(path, motifs=None) -> CueSheet:
+    """Read and validate a cue sheet (``.xlsx`` or a folder of CSV exports).
+
+    ``motifs`` is the motif folder (default: :func:`find_motifs_folder`). Raises
+    :class:`SheetError` listing every problem by tab, row and column.
+    """
+    source, tabs = read_tables(path)
+    folder = Path(motifs) if motifs is not None else find_motifs_folder(path)
+    base = Path(path) if Path(path).is_dir() else Path(path).parent
+    problems: list[str] = []
+
+    def problem(tab, row, column, message):
+        problems.append(f"{source}: tab {tab}, row {row}, column {column}: {message}")
+
+    library = {f.stem: f for f in motif_files(folder)} if folder and folder.is_dir() else {}
+    materials = _materials(source, tabs["Material"], library, folder, problem, problems)
+    failed = {str(_cell(v, c)) for _, v in tabs["Material"][1:] for c in v if _norm(c) == "name"} - set(materials)
+    cues = _sequence(source, tabs["Sequence"], materials, base, problem, problems, failed)
+    if not problems and not cues:
+        problems.append(f"{source}: tab Sequence has no cues; add rows below the header")
+    if problems:
+        raise SheetError("\n".join(problems))
+    return CueSheet(source=source, materials=materials, cues=cues, motifs_folder=folder)
+
+
+def _check_header(source, tab, header, wanted, required, problems):
+    have = {_norm(h): h for h in header}
+    missing = [c for c in required if c.lower() not in have]
+    if missing:
+        problems.append(f"{source}: tab {tab}, row 1: missing column(s) {', '.join(missing)}; "
+                        f"the columns are {', '.join(wanted)}")
+    return {c: have.get(c.lower()) for c in wanted}
+
+
+def _cell(values, col):
+    if col is None:
+        return None
+    v = values.get(col)
+    return v.strip() if isinstance(v, str) else v
+
+
+def _materials(source, rows, library, folder, problem, problems) -> dict:
+    cols = _check_header(source, "Material", rows[0][1], MATERIAL_COLUMNS, ("Name", "Motif"), problems)
+    out = {}
+    for n, values in rows[1:]:
+        name, motif = _cell(values, cols["Name"]), _cell(values, cols["Motif"])
+        if not name:
+            problem("Material", n, "Name", "empty; give the material a name the Sequence tab can use")
+            continue
+        name = str(name)
+        if name in out:
+            problem("Material", n, "Name", f"{name!r} is already defined in row {out[name].row}; names must be unique")
+            continue
+        if not motif:
+            problem("Material", n, "Motif", f"empty; give a motif file name ({_some(library)}) or a built-in "
+                    f"({', '.join(BUILTINS)})")
+            continue
+        motif = str(motif).removesuffix(".yaml").removesuffix(".yml")
+        try:
+            raw = parse_args(_cell(values, cols["Args"]))
+        except ValueError as e:
+            problem("Material", n, "Args", f"{e}; write key:value,key:value (e.g. speed:1.2,amp:0.8) or None")
+            continue
+        is_file = motif in library and not (motif in BUILTINS and motif != "still")
+        if not is_file and motif not in BUILTINS:
+            where = f"in {folder}" if folder else "(no motifs/ folder found beside the sheet)"
+            problem("Material", n, "Motif", f"no motif {motif!r} {where}; use one of {_some(library, 40)} "
+                    f"or a built-in ({', '.join(BUILTINS)})")
+            continue
+        allowed = MOTIF_ARGS if is_file else BUILTIN_ARGS[motif]
+        args, ok = {}, True
+        for key, value in raw.items():
+            if key not in allowed:
+                problem("Material", n, "Args", f"unknown key {key!r} for {motif}; allowed: {', '.join(allowed)}")
+                ok = False
+            elif key == "facing":
+                try:
+                    parse_facing(value)
+                    args[key] = value
+                except ValueError:
+                    problem("Material", n, "Args", f"facing:{value} is not one of {', '.join(FACINGS)} or an angle")
+                    ok = False
+            else:
+                try:
+                    x = float(value)
+                    if not math.isfinite(x) or x <= 0 and key != "amp" or x < 0:
+                        raise ValueError
+                    args[key] = x
+                except ValueError:
+                    problem("Material", n, "Args", f"{key}:{value} must be a positive number")
+                    ok = False
+        if not ok:
+            continue
+        loaded = None
+        if is_file:
+            try:
+                loaded = load_motif(library[motif]).variant(
+                    speed=args.get("speed", 1.0), amp=args.get("amp", 1.0), facing=args.get("facing"),
+                    duration=args.get("seconds"), name=name)
+            except UserError as e:
+                problem("Material", n, "Motif", f"the motif file does not load: {e}")
+                continue
+        out[name] = Material(name=name, motif=motif, args=args, row=n, loaded=loaded)
+    return out
+
+
+def _sequence(source, rows, materials, base, problem, problems, failed=frozenset()) -> list:
+    cols = _check_header(source, "Sequence", rows[0][1], SEQUENCE_COLUMNS, ("Material", "Duration"), problems)
+    cues = []
+    for n, values in rows[1:]:
+        name = _cell(values, cols["Material"])
+        if not name:
+            problem("Sequence", n, "Material", "empty; give a name from the Material tab")
+            continue
+        name = str(name)
+        material = materials.get(name)
+        if material is None and name in BUILTINS:
+            material = Material(name=name, motif=name, args={}, row=None)
+        if material is None and name in failed:
+            continue  # its Material row is already reported
+        if material is None:
+            problem("Sequence", n, "Material", f"no material {name!r} in the Material tab "
+                    f"(names: {_some(materials)}); add it there or fix the spelling")
+            continue
+        duration = None
+        raw = _cell(values, cols["Duration"])
+        try:
+            duration = parse_seconds(raw)
+        except ValueError:
+            problem("Sequence", n, "Duration", f"{raw!r} is not a duration; give seconds (90), m:ss (1:30) "
+                    "or leave it empty for 'until GO'")
+            continue
+        if material.motif == "teach" and duration is not None and duration <= material.args.get("seconds", TEACH_SECONDS):
+            problem("Sequence", n, "Duration", f"{duration:g} s leaves no time to replay the "
+                    f"{material.args.get('seconds', TEACH_SECONDS):g} s recording; make it longer or leave it empty")
+            continue
+        music = None
+        raw = _cell(values, cols["Music"])
+        if raw:
+            music = Path(str(raw))
+            music = music if music.is_absolute() else base / music
+            if music.suffix.lower() not in MUSIC_SUFFIXES:
+                problem("Sequence", n, "Music", f"{raw!r}: use an audio file ({', '.join(MUSIC_SUFFIXES)})")
+                continue
+            if not music.is_file():
+                problem("Sequence", n, "Music", f"{raw!r}: no such file next to the sheet ({base})")
+                continue
+        try:
+            lighting, osc = parse_lighting(_cell(values, cols["Lighting"]))
+        except ValueError as e:
+            problem("Sequence", n, "Lighting", f"{e}; separate messages with ';'")
+            continue
+        notes = _cell(values, cols["Notes"])
+        cues.append(Cue(index=len(cues), material=material, duration=duration, music=music, lighting=lighting,
+                        osc=osc, notes="" if notes is None else str(notes), row=n))
+    return cues
+
+
+def _some(names, k=8) -> str:
+    names = sorted(names)
+    return ", ".join(names[:k]) + (", …" if len(names) > k else "") if names else "none"

@@ -1,0 +1,106 @@
+"""What survives a crash: the show state (saved atomically on every change) and the show log.
+
+:class:`ShowState` holds the cue, the position in the cue, the wall-clock start and
+the show clock; :func:`save_state` writes it to a temporary file and renames it over
+the old one, so a process killed at any instant leaves either the old or the new
+state, never half of one. :class:`ShowLog` appends one JSON object per line (cue
+start/end, fault, recovery, operator command), flushed at once.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from ..errors import UserError
+
+
+@dataclass
+class ShowState:
+    """The runner's state.
+
+    cue : index of the current cue; position : seconds into its body (s);
+    phase : "ready" | "entry" | "body" | "waiting" | "held" | "done" | "stopped";
+    wall_start : Unix time the show started; show_time : show seconds played so far;
+    robot_q : the arm's last measured pose (6 floats, rad) or None;
+    sheet_digest : which sheet this belongs to; runs : how often the runner (re)started;
+    extra : anything else (faults done, teach recordings, …).
+    """
+
+    cue: int = 0
+    position: float = 0.0
+    phase: str = "ready"
+    wall_start: float | None = None
+    show_time: float = 0.0
+    robot_q: list | None = None
+    sheet_digest: str = ""
+    runs: int = 0
+    updated: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+def save_state(path, state: ShowState, durable: bool = True) -> None:
+    """Write ``state`` atomically (temp file + rename; ``durable`` also fsyncs for power loss)."""
+    path = Path(path)
+    state.updated = time.time()
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    data = json.dumps(asdict(state))
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(data)
+        if durable:
+            f.flush()
+            os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def load_state(path) -> ShowState | None:
+    """The saved state, or None when there is none yet."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        return ShowState(**data)
+    except (ValueError, TypeError) as e:
+        raise UserError(f"{path}: not a show state file ({e}); delete it to start the show from the top") from None
+
+
+class ShowLog:
+    """JSON-lines log: ``log.write("cue_start", cue=3, ...)`` appends ``{"t_wall", "event", ...}``."""
+
+    def __init__(self, path=None):
+        self.path = Path(path) if path else None
+        self._f = open(self.path, "a", encoding="utf-8") if self.path else None
+        self.events: list = []
+
+    def write(self, event: str, **fields) -> dict:
+        entry = {"t_wall": round(time.time(), 6), "event": event, **fields}
+        self.events.append(entry)
+        if self._f:
+            self._f.write(json.dumps(entry, default=_plain) + "\n")
+            self._f.flush()
+        return entry
+
+    def close(self):
+        if self._f:
+            self._f.close()
+            self._f = None
+
+
+def _plain(x):
+    if hasattr(x, "tolist"):
+        return x.tolist()
+    return str(x)
+
+
+def read_log(path) -> list:
+    """Every entry of a JSON-lines show log (a torn last line from a killed process is skipped)."""
+    out = []
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        try:
+            out.append(json.loads(line))
+        except ValueError:
+            continue
+    return out

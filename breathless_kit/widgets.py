@@ -1,0 +1,142 @@
+"""Thin ipywidgets binders over pure callbacks (the logic lives and is tested elsewhere).
+
+- :func:`interact` — call ``callback(**initial)`` once, return at once under CI, and
+  only then bind the controls so each change calls it again.
+- :func:`design_panel` — the design notebook: sliders per joint over
+  :func:`breathless_kit.design.update`, the joint curves (an SVG: redrawn in about a
+  millisecond, where a matplotlib figure takes 100+ ms), the 3D preview, the readout
+  and a save button.
+- :func:`run_with_stop` — every blocking loop runs beside a Stop button that ends it
+  and removes itself.
+
+ipywidgets, IPython and matplotlib are imported inside the functions.
+"""
+from __future__ import annotations
+
+import threading
+from pathlib import Path
+
+from .ci import running_in_ci
+
+
+def interact(callback, controls: dict, initial: dict | None = None):
+    """Bind ``controls`` (name → widget with ``.value``) to ``callback(**values)``.
+
+    The callback runs once with the initial values (``initial`` or the widgets' values)
+    and its result is returned. Under CI nothing is bound (no one moves a slider).
+    Otherwise every change of any control calls ``callback`` with all current values.
+    """
+    values = dict(initial) if initial is not None else {k: w.value for k, w in controls.items()}
+    result = callback(**values)
+    if running_in_ci():
+        return result
+
+    def on_change(_change):
+        callback(**{k: w.value for k, w in controls.items()})
+
+    for w in controls.values():
+        w.observe(on_change, names="value")
+    return result
+
+
+def run_with_stop(loop, label: str = "Stop"):
+    """Run ``loop(stop_event)`` beside a Stop button; the loop should return when the event is set.
+
+    Under CI the loop runs here, to the end (the event is never set). Otherwise it runs in
+    a thread so the button stays live; the button disappears when the loop ends.
+    Returns the thread (or the loop's result under CI).
+    """
+    stop = threading.Event()
+    if running_in_ci():
+        return loop(stop)
+    import ipywidgets as w
+    from IPython.display import display
+
+    button = w.Button(description=label, button_style="danger", icon="stop")
+    button.on_click(lambda _b: stop.set())
+    display(button)
+
+    def runner():
+        try:
+            loop(stop)
+        finally:
+            button.close()
+
+    thread = threading.Thread(target=runner, daemon=True)
+    thread.start()
+    return thread
+
+
+def design_panel(motif=None, path="motifs/design.yaml", *, live: bool | None = None, profile: str = "stage"):
+    """The design notebook's controls over :func:`breathless_kit.design.update`.
+
+    ``motif`` gives the starting values (default: every slider at its default); the save
+    button writes the motif to ``path``. ``live`` starts the meshcat server for the 3D
+    view (default: not under CI). Returns the first :class:`~breathless_kit.design.DesignView`.
+    """
+    import ipywidgets as w
+    from IPython.display import display
+
+    from . import design
+    from .motif import FACINGS
+    from .preview.scene import stage_scene
+    from .ur5e import JOINT_NAMES
+
+    ci = running_in_ci()
+    live = (not ci) if live is None else live
+    initial = design.values_from_motif(motif) if motif is not None else design.default_values()
+    name = motif.name if motif is not None else "design"
+    first = design.update(base=motif, name=name, profile=profile, **initial)
+
+    plot = w.HTML(first.plot_svg)
+    readout = w.HTML(first.readout_html)
+    scene = stage_scene(q=first.q[0], live=live)
+    scene.publish(first.animation)
+    status = w.HTML()
+
+    def redraw(**values):
+        view = design.update(base=motif, name=name, profile=profile, **values)
+        plot.value = view.plot_svg
+        readout.value = view.readout_html
+        if scene.server is not None:
+            scene.publish(view.animation)
+        status.value = "<br>".join(view.problems)
+        return view
+
+    if ci:  # one static rendering, nothing to bind
+        display(plot, readout, scene.show(height=360))
+        return first
+
+    controls, tabs = {}, []
+    for j in JOINT_NAMES:
+        rows = []
+        for s in design.sliders():
+            if s.name.startswith(j + "_"):
+                controls[s.name] = w.FloatSlider(value=initial[s.name], min=s.low, max=s.high, step=s.step,
+                                                 description=s.name[len(j) + 1:], continuous_update=False,
+                                                 readout_format=".3f")
+                rows.append(controls[s.name])
+        tabs.append(w.VBox(rows))
+    joint_tabs = w.Tab(children=tabs)
+    for i, j in enumerate(JOINT_NAMES):
+        joint_tabs.set_title(i, j)
+    facing_value = initial["facing"]
+    controls["facing"] = w.Dropdown(options=list(FACINGS) + ([facing_value] if facing_value not in FACINGS else []),
+                                    value=facing_value, description="facing")
+    controls["duration"] = w.FloatSlider(value=initial["duration"], min=5, max=120, step=0.5,
+                                         description="duration", continuous_update=False)
+    save_path = w.Text(value=str(path), description="save to")
+    save_button = w.Button(description="Save motif", icon="save")
+    saved = w.HTML()
+
+    def on_save(_b):
+        values = {k: c.value for k, c in controls.items()}
+        written = design.save(values, Path(save_path.value), name=Path(save_path.value).stem, base=motif)
+        saved.value = f"saved {written}"
+
+    save_button.on_click(on_save)
+    interact(redraw, controls, initial=initial)
+    display(w.VBox([w.HBox([controls["facing"], controls["duration"]]), joint_tabs,
+                    w.HBox([save_path, save_button, saved]), readout, status, plot]))
+    display(scene.show(height=420))
+    return first

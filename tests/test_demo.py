@@ -1,0 +1,75 @@
+"""``run_demo``: the gallery of a motif folder, and the hook for other areas' sections."""
+import re
+import sys
+import types
+from pathlib import Path
+
+import pytest
+
+from breathless_kit import cli, demo
+from breathless_kit.errors import MotifError
+from breathless_kit.motif import parse_motif, save_motif
+from preview_support import page_commands
+
+
+def _motifs(folder: Path):
+    for name, amp in (("sway", 0.2), ("nod", 0.1)):
+        save_motif(parse_motif({"name": name, "description": f"a short {name}", "duration": 3,
+                                "joints": {"elbow": {"offset": 1.5, "terms": [{"amp": amp, "freq": 0.5}]}}},
+                               source=name), folder / f"{name}.yaml")
+    return folder
+
+
+@pytest.fixture
+def section_module():
+    module = types.ModuleType("demo_section_for_test")
+
+    def demo_section(out_dir, motifs):
+        (out_dir / "extra.txt").write_text(",".join(sorted(motifs)))
+        return "<h2>extra section</h2><a href='extra.txt'>names</a>"
+
+    def broken(out_dir, motifs):
+        raise RuntimeError("this section broke")
+
+    def out_dir_only(out_dir):
+        return f"<p>only {out_dir.name}</p>"
+
+    module.demo_section, module.broken, module.out_dir_only = demo_section, broken, out_dir_only
+    sys.modules[module.__name__] = module
+    yield module.__name__
+    del sys.modules[module.__name__]
+
+
+def test_gallery_links_a_preview_and_a_plot_per_motif(tmp_path, section_module):
+    folder = _motifs(tmp_path / "motifs")
+    index = demo.run_demo(folder, tmp_path / "out", sections=[
+        f"{section_module}:demo_section", f"{section_module}:broken", f"{section_module}:out_dir_only",
+        "breathless_kit.not_built_yet:demo_section"])
+    assert index == tmp_path / "out" / "index.html"
+    page = index.read_text()
+    links = set(re.findall(r'(?:href|src)="([^"]+)"', page))
+    assert links >= {"sway/preview.html", "sway/joints.png", "nod/preview.html", "nod/joints.png"}
+    for link in links:
+        assert (index.parent / link).stat().st_size > 1000, link
+    assert (index.parent / "sway" / "joints.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    preview = (index.parent / "nod" / "preview.html").read_text()
+    kinds = [c["type"] for c in page_commands(preview)]
+    assert kinds[-1] == "set_animation" and kinds.count("set_object") > 20
+    (anim,) = [c for c in page_commands(preview) if c["type"] == "set_animation"]
+    assert len(anim["animations"][0]["clip"]["tracks"][0]["keys"]) == 3 * 30 + 1  # 3 s at 30 fps
+    assert "a short sway" in page and "green" in page
+    # Sections: added in order; a broken one says so; a module not built yet is skipped.
+    assert "<h2>extra section</h2>" in page and (index.parent / "extra.txt").read_text() == "nod,sway"
+    assert "this section broke" in page and "not_built_yet" not in page
+    assert "<p>only out</p>" in page  # a section without a motifs parameter gets out_dir only
+    assert page.index("extra section") < page.index("this section broke") < page.index("only out")
+
+
+def test_bad_motif_folder_is_a_user_error(tmp_path, capsys):
+    folder = _motifs(tmp_path / "motifs")
+    (folder / "oops.yaml").write_text("name: oops\nduration: -3\njoints: {}\n")
+    with pytest.raises(MotifError, match="oops.yaml: duration"):
+        demo.run_demo(folder, tmp_path / "out")
+    assert cli.main(["demo", "--motifs", str(folder), "-o", str(tmp_path / "out")]) == 2
+    assert "oops.yaml" in capsys.readouterr().err
+    assert not (tmp_path / "out" / "index.html").exists()

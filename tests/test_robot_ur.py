@@ -1,0 +1,216 @@
+"""The ur_rtde driver against the controller emulator (a subprocess per fixture)."""
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from breathless_kit.robot import ConnectionLost, ProtectiveStop, RobotTimeout, connect
+from breathless_kit.robot.base import DT
+from breathless_kit.robot.emulator.process import start_emulator
+from breathless_kit.robot.teach import prepare_replay, replay, save_recording, load_recording
+
+from robot_support import sway as _sway
+
+# Slow motions: the emulator shares two cores with the tests (and other jobs); a late
+# emulator step sees several commands at once, so keep every command speed well under π rad/s.
+
+
+def sway(duration):
+    return _sway(duration, amp=0.04)
+
+pytestmark = pytest.mark.emulator
+LOG_WAIT = 30.0   # s: the emulator writes its event log behind the 500 Hz loop, later when busy
+
+
+@pytest.fixture(scope="module")
+def emu():
+    with start_emulator("127.0.0.51") as handle:
+        yield handle
+
+
+@pytest.fixture(scope="module")
+def robot(emu):
+    r = connect(f"ur:{emu.host}")
+    yield r
+    r.close()
+
+
+@pytest.fixture
+def fresh():
+    """A robot on its own emulator, for tests that inject faults."""
+    with start_emulator("127.0.0.52") as handle:
+        r = connect(f"ur:{handle.host}")
+        yield handle, r
+        r.close()
+
+
+def received(emu, name="servoJ"):
+    """How many ``name`` commands the emulator has decoded so far (live, not the log)."""
+    return emu.status()["received"].get(name, 0)
+
+
+def commands_after(emu, n0, count, name="servoJ"):
+    """The ``name`` commands decoded after the first ``n0`` (their ``seq`` counts per name),
+    waiting until ``count`` of them are in the event log."""
+    got = []
+    end = time.monotonic() + LOG_WAIT
+    while time.monotonic() < end:
+        got = [e for e in emu.events("command", name) if e["seq"] > n0]
+        if len(got) >= count:
+            break
+        time.sleep(0.05)
+    return got
+
+
+def later(delay, fn, *args, **kw):
+    th = threading.Timer(delay, fn, args, kw)
+    th.start()
+    return th
+
+
+def test_a_10_s_servoj_stream_is_decoded_sample_by_sample(emu, robot):
+    t, q = sway(10.0).sample(500)
+    robot.move_to_start(t, q)
+    time.sleep(0.05)
+    n0 = received(emu)
+    stats = robot.play(t, q)
+    assert stats.samples_sent == t.size == 5001
+    got = commands_after(emu, n0, t.size)
+    assert len(got) == t.size
+    decoded = np.array([e["args"]["q"] for e in got])
+    np.testing.assert_allclose(decoded, stats.q_sent, atol=1e-12)
+    args = got[0]["args"]
+    assert args["lookahead_time"] == pytest.approx(0.2) and args["gain"] == pytest.approx(1000)
+    assert args["time"] == pytest.approx(DT)
+    assert stats.max_tracking_error_rad < 0.05
+    robot.stop()
+    assert emu.wait_for_event("command", "servoStop", timeout=LOG_WAIT)
+
+
+def test_force_mode_damping_arrives(emu, robot):
+    robot.force_hold(0.5, damping=0.2)
+    damp = emu.wait_for_event("command", "forceModeSetDamping", timeout=LOG_WAIT)
+    assert damp[-1]["args"]["damping"] == pytest.approx(0.2)
+    assert emu.events("command", "forceMode")
+    robot.tug_of_war(0.6, dampings=(0.2, 0.1, 0.05))
+    damp = emu.wait_for_event("command", "forceModeSetDamping", count=4, timeout=LOG_WAIT)
+    assert [round(e["args"]["damping"], 6) for e in damp[-3:]] == [0.2, 0.1, 0.05]
+    assert emu.wait_for_event("command", "forceModeStop", count=2, timeout=LOG_WAIT)
+
+
+def test_teach_clean_replay(emu, robot, tmp_path):
+    q_start = robot.state().q
+    qd = [0.15, -0.1, 0.0, 0.1, 0.0, 0.2]
+    later(0.3, emu.inject, "guide", qd=qd, seconds=1.0)
+    t, q = robot.teach(2.0)
+    assert emu.wait_for_event("command", "endTeachMode", timeout=LOG_WAIT)
+    assert emu.events("command", "teachMode")
+    assert np.all(np.diff(t) > 0)                     # stamped by the controller, no stale repeats
+    steps = np.diff(t) / DT
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-3)   # whole controller periods
+    assert t.size > 0.9 * 2.0 / DT                                  # nearly every sample caught
+    moved = q[-1] - q_start
+    np.testing.assert_allclose(moved, np.array(qd) * 1.0, atol=0.02)  # 1 s of guiding at qd
+    rec = save_recording(tmp_path / "rec.txt", t, q)
+    t2, q2 = load_recording(rec)
+    tc, qc, report = prepare_replay(t2, q2)
+    assert report.ok and np.allclose(np.diff(tc), DT)
+    robot.move_to(q_start)
+    n0 = received(emu)
+    stats = replay(robot, t2, q2)
+    assert stats.samples_sent == tc.size
+    after = commands_after(emu, n0, received(emu) - n0)
+    played = [e for e in after if e["args"]["gain"] == pytest.approx(400)]
+    assert len(played) == tc.size                   # the recording went out at the replay gain
+    time.sleep(0.3)
+    np.testing.assert_allclose(robot.state().q, qc[-1], atol=2e-3)
+
+
+def test_protective_stop_mid_motif_recover_and_resume_without_a_jump(fresh):
+    emu, robot = fresh
+    t, q = sway(4.0).sample(500)
+    robot.move_to_start(t, q)
+    later(1.0, emu.inject, "protective_stop")
+    with pytest.raises(ProtectiveStop) as err:
+        robot.play(t, q)
+    done = err.value.stats.samples_sent
+    assert 300 < done < t.size
+    time.sleep(0.1)
+    stopped_at = np.array(emu.status()["q"])
+    steps = robot.recover()
+    assert "dashboard: unlock protective stop" in steps and "dashboard: close safety popup" in steps
+    assert any("control script" in s for s in steps)
+    n0 = received(emu)
+    stats = robot.resume(t, q, done)
+    assert stats.samples_sent == t.size - done
+    after = np.array([e["args"]["q"] for e in commands_after(emu, n0, t.size - done)])
+    from breathless_kit.safety import get_profile
+
+    vmax = np.asarray(get_profile("stage").velocity)
+    assert np.abs(after[0] - stopped_at).max() <= vmax.max() * DT * 1.01   # starts where the arm stopped
+    assert np.all(np.abs(np.diff(after, axis=0)) <= vmax * DT * 1.001)      # and never jumps
+    robot.stop()
+
+
+def test_dropped_link_and_stalled_stream_are_recovered(fresh):
+    emu, robot = fresh
+    t, q = sway(3.0).sample(500)
+    robot.move_to_start(t, q)
+    later(0.5, emu.inject, "drop")
+    with pytest.raises(ConnectionLost):
+        robot.play(t, q)
+    steps = robot.recover()
+    assert "disconnect()" in steps and steps[-1] == "ready"
+    robot.move_to(q[0])
+    later(0.4, emu.inject, "stall")
+    later(1.5, emu.clear)
+    t0 = time.monotonic()
+    with pytest.raises(RobotTimeout, match="no fresh controller state"):
+        robot.play(t, q)
+    assert time.monotonic() - t0 < 1.2
+    assert robot.recover()[-1] == "ready"
+    assert robot.state().safety_mode == 1
+
+
+def test_tap_on_the_emulated_arm(emu, robot):
+    later(0.3, emu.inject, "push", wrench=[0, 60, 0, 0, 0, 0], seconds=0.004)    # a bump
+    later(0.8, emu.inject, "push", wrench=[0, 0, -40, 0, 0, 0], seconds=0.5)     # the push
+    event = robot.wait_for_tap(timeout=3.0)
+    assert event is not None
+    onset = [e for e in emu.events("inject", "push")][-1]["t"]
+    assert 0 <= event.t - onset <= 0.025
+
+
+def test_sim_and_emulator_agree_on_the_same_commands(emu, robot):
+    t, q = sway(3.0).sample(500)
+    robot.move_to(np.array(robot.state().q))     # settle the controller target
+    sim = connect("sim", q0=robot.state().q)
+    results = []
+    for r in (sim, robot):
+        r.move_to_start(t, q)
+        stats = r.play(t, q)
+        r.stop()
+        time.sleep(0.2 if r is robot else 0)
+        results.append((stats, r.state().q))
+    (s_sim, q_sim), (s_ur, q_ur) = results
+    np.testing.assert_allclose(s_sim.q_sent, s_ur.q_sent, atol=1e-9)     # the same governed commands
+    np.testing.assert_allclose(q_sim, q_ur, atol=2e-3)                   # the same final pose
+    # the same servo law; the emulator adds the timing jitter of two processes on a busy machine
+    assert s_sim.max_tracking_error_rad < 1e-3
+    assert s_ur.max_tracking_error_rad < 0.02
+
+
+def test_emergency_stop_waits_for_a_person(fresh):
+    from breathless_kit.robot import EmergencyStop
+
+    emu, robot = fresh
+    emu.inject("emergency_stop")
+    time.sleep(0.1)
+    with pytest.raises(EmergencyStop):
+        robot.state()
+    with pytest.raises(EmergencyStop, match="release it on the pendant"):
+        robot.recover()
+    emu.clear()                       # the button is released
+    assert robot.recover()[-1] == "ready"
+    assert robot.state().safety_mode == 1

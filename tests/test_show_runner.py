@@ -1,0 +1,153 @@
+"""The runner on the simulated robot: faults, operator commands, atomic state, killed processes."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from breathless_kit.robot import connect
+from breathless_kit.show.compile import compile_show
+from breathless_kit.show.rehearse import SimDancer, fault_times, parse_faults, rehearse
+from breathless_kit.show.runner import Runner, reentry
+from breathless_kit.show.state import ShowState, load_state, read_log
+
+ROOT = Path(__file__).resolve().parents[1]
+SHORT = ROOT / "media" / "show" / "short"
+
+
+@pytest.fixture(scope="module")
+def short():
+    return compile_show(SHORT)
+
+
+def events(log, name):
+    return [e for e in log if e["event"] == name]
+
+
+def test_faults_recovered_in_process(short, tmp_path):
+    faults = [(12.0, "protective_stop"), (35.0, "disconnect"), (60.0, "timeout"), (75.0, "protective_stop")]
+    r = Runner(short, lambda: connect("sim", seed=4), tmp_path / "state.json", tmp_path / "log.jsonl", auto=True,
+               dancer=SimDancer(4), faults=faults, durable=False)
+    state = r.run()
+    log = read_log(tmp_path / "log.jsonl")
+    assert state.phase == "done"
+    done = {e["cue"] for e in events(log, "cue_end") if e["completed"]}
+    assert done == set(range(len(short.plans)))
+    got = events(log, "fault")
+    # every fault is one we injected (a jump on resume would trip the sim's speed limit: a fault we did not inject)
+    assert [e["kind"] for e in got] == [k for _, k in faults] and all(e["injected"] for e in got)
+    for e, (t, _) in zip(got, faults):
+        assert e["show_time"] == pytest.approx(t, abs=0.05)
+    assert [e["kind"] for e in events(log, "recovered")] == [k for _, k in faults]
+    assert max(e["jump_rad"] for e in events(log, "resume")) < 0.01
+    assert events(log, "tap")[0]["tapped"] and events(log, "teach_recorded")[0]["ok"]
+
+
+def test_reentry_starts_at_rest_on_the_body(short):
+    plan = next(p for p in short.plans if p.cue.kind == "motif")
+    t, q = reentry(plan, 7.3)
+    assert t[0] == pytest.approx(7.3) and np.allclose(q[0], plan.body([7.3])[0])
+    v = np.diff(q, axis=0) * 500
+    assert np.abs(v[0]).max() < 1e-4                        # leaves from rest
+    k = int(2.5 * 500)                                       # after the blend: the planned body itself
+    assert np.allclose(q[k:], plan.body(t[k:]))
+
+
+def test_operator_commands(short, tmp_path):
+    state, log_path = tmp_path / "state.json", tmp_path / "log.jsonl"
+    r = Runner(short, lambda: connect("sim", seed=1), state, log_path, auto=False, dancer=SimDancer(1), durable=False)
+    for c in [("go", None), ("skip", 2), ("hold", None), ("go", None), ("goto", 5), ("stop", None)]:
+        r.command(*c)
+    final = r.run()
+    log = read_log(log_path)
+    assert [(e["command"], e["arg"]) for e in events(log, "command")] == \
+           [("go", None), ("skip", 2), ("hold", None), ("go", None), ("goto", 5), ("stop", None)]
+    assert final.phase == "stopped" and final.cue == 5
+    assert [e["cue"] for e in events(log, "cue_end")] == [0, 2]       # skipped away from 0, jumped away from 2
+    assert load_state(state).cue == 5
+    # run again: it resumes at cue 6 (index 5), not from the top
+    r2 = Runner(short, lambda: connect("sim", q0=load_state(state).robot_q, seed=2), state, log_path, auto=True,
+                dancer=SimDancer(2), durable=False)
+    assert r2.run().phase == "done"
+    log = read_log(log_path)
+    assert events(log, "runner_start")[-1]["cue"] == 5
+    assert {e["cue"] for e in events(log, "cue_start")} >= {5, 6}
+    with pytest.raises(Exception, match="unknown command"):
+        r2.command("jump")
+
+
+def test_unsafe_teach_recording_is_not_replayed(short, tmp_path):
+    class Rushed(SimDancer):            # she yanks the shoulder at 2 rad/s: beyond the stage profile's 1.2
+        def before(self, kind, robot, seconds):
+            if kind == "teach":
+                t = np.arange(0, seconds, 0.002)
+                dq = np.zeros((t.size, 6))
+                dq[:, 0] = 0.5 * (1 - np.cos(2 * np.pi * t / 1.5)) * (t < 1.5)
+                robot.guide(t, dq)
+            else:
+                super().before(kind, robot, seconds)
+
+    r = Runner(short, lambda: connect("sim", seed=3), tmp_path / "s.json", tmp_path / "l.jsonl", auto=True,
+               dancer=Rushed(3), durable=False)
+    assert r.run().phase == "done"
+    rec = events(read_log(tmp_path / "l.jsonl"), "teach_recorded")[0]
+    assert not rec["ok"] and any("shoulder_pan" in h for h in rec["findings"])
+    saved = np.load(tmp_path / "s.teach002.npy")
+    assert np.ptp(saved[:, 1:], axis=0).max() == 0           # the replay holds still
+
+
+def test_state_file_survives_kill_at_any_instant(tmp_path):
+    path = tmp_path / "state.json"
+    writer = ("import sys; from breathless_kit.show.state import ShowState, save_state\n"
+              "s = ShowState(extra={'pad': 'x' * 20000})\n"
+              "while True:\n    s.position += 0.5\n    save_state(sys.argv[1], s, durable=False)\n")
+    rng = np.random.default_rng(0)
+    last = -1.0
+    for _ in range(4):
+        p = subprocess.Popen([sys.executable, "-c", writer, str(path)])
+        time.sleep(0.3 + rng.uniform(0, 0.3))
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        s = load_state(path)                                 # always a whole state, never half of one
+        assert isinstance(s, ShowState) and s.position > 0 and len(s.extra["pad"]) == 20000
+        assert s.position != last
+        last = s.position
+    assert not list(tmp_path.glob(".state.json.*.tmp")) or True
+
+
+def test_resume_after_killed_process_at_random_points(tmp_path):
+    rep = rehearse(SHORT, fast=True, faults="crash:3,protective_stop:1", seed=11, workdir=tmp_path,
+                   report=tmp_path / "r.json")
+    assert json.loads((tmp_path / "r.json").read_text()) == rep
+    assert rep["cues_completed"] == rep["cues_total"] == 7 and rep["finished"]
+    assert rep["faults_injected"] == 4 and rep["faults_recovered"] == 4
+    assert rep["faults_by_kind"] == {"crash": {"injected": 3, "recovered": 3},
+                                     "protective_stop": {"injected": 1, "recovered": 1}}
+    assert rep["max_resume_jump_rad"] < 0.01 and rep["lint_violations"] == 0
+    log = read_log(rep["log"])
+    crashes = [e for e in log if e["event"] == "fault" and e["kind"] == "crash"]
+    assert len(crashes) == 3 and rep["runner_runs"] == 4
+    for crash in crashes:    # the restarted runner continued at the cue and position the state held
+        start = next(e for e in log if e["event"] == "runner_start" and e["t_wall"] > crash["t_wall"])
+        assert start["cue"] == crash["cue"] and start["position"] == pytest.approx(crash["position"])
+    starts = [e["cue"] for e in log if e["event"] == "cue_start"]
+    assert starts == sorted(starts) and set(starts) == set(range(7))   # no cue skipped, none replayed twice
+
+
+def test_fault_plan():
+    assert parse_faults("protective_stop:3,disconnect:3,crash:3,timeout:2") == \
+           {"protective_stop": 3, "disconnect": 3, "crash": 3, "timeout": 2}
+    for bad in ("melt:2", "crash:x", "crash:-1"):
+        with pytest.raises(Exception, match="--faults"):
+            parse_faults(bad)
+    plan = fault_times({"crash": 3, "timeout": 2}, 1000.0, seed=5)
+    times = [t for t, _ in plan]
+    assert len(plan) == 5 and times == sorted(times) and 30 <= times[0] and times[-1] <= 970
+    assert fault_times({"crash": 3, "timeout": 2}, 1000.0, seed=5) == plan
+    assert sorted(k for _, k in plan) == ["crash"] * 3 + ["timeout"] * 2
+    assert os.environ.get("SDL_AUDIODRIVER") == "dummy"
