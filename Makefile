@@ -4,9 +4,12 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip --disable-pip-version-check -q
 STAMP  := $(VENV)/.installed
+# pip's noise: find-links warnings of this machine's pip config, and the one known
+# dependency exception of mediapipe (see environment.txt), reported by `make setup` itself.
+QUIET  := grep -v -E "^WARNING: Location|dependency resolver does not currently|^mediapipe 0\.10\.14 requires" || true
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup demo test unit notebooks bench lab chromium clean
+.PHONY: setup demo test bench lab chromium clean
 
 setup: $(STAMP)
 
@@ -15,11 +18,14 @@ $(STAMP): environment.txt pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "breathless-kit needs Python >= 3.11")'
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	@echo "setting up $(VENV) (first time: a few minutes)"
-	@$(PIP) install -r environment.txt 2>&1 | grep -v "^WARNING: Location" || true
+	@$(PIP) install -r environment.txt 2>&1 | $(QUIET)
 	@$(PY) -c 'import numpy, yourdfpy, meshcat, rtde_control' || { echo "installing environment.txt failed"; exit 1; }
-	@$(PIP) install --no-deps mediapipe==0.10.14 2>&1 | grep -v "^WARNING: Location" || true
-	@$(PIP) install --no-deps -e . 2>&1 | grep -v "^WARNING: Location" || true
+	@$(PIP) install --no-deps mediapipe==0.10.14 2>&1 | $(QUIET)
+	@$(PIP) install --no-deps -e . 2>&1 | $(QUIET)
 	@$(PY) -c 'import breathless_kit, mediapipe' || { echo "installing the kit failed"; exit 1; }
+	@if $(PY) -m pip check 2>&1 | grep -v -E "^mediapipe 0\.10\.14 requires (jax|jaxlib|opencv-contrib-python),|^No broken" \
+	  | grep .; then echo "pip check: unexpected problems (above)"; exit 1; fi
+	@echo "environment ready (pip check: only mediapipe's unused jax/opencv-contrib, see environment.txt)"
 	@touch $(STAMP)
 
 demo: setup

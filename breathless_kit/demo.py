@@ -8,13 +8,14 @@ Other areas add their own sections through :data:`DEMO_SECTIONS`: each entry nam
 ``"module:function"``; when the module exists, ``function(out_dir)`` is called with the
 output folder (a ``Path``; write any files there and link them relatively) — and with
 ``motifs=`` (``dict`` stem → :class:`~breathless_kit.motif.Motif`, already loaded) if
-the function has a ``motifs`` parameter — and returns an HTML fragment (or ``None``). A module that does not exist
-yet is skipped; an error inside one is reported in its section, not hidden.
+the function has a ``motifs`` parameter — and returns an HTML fragment (or ``None``). An
+error inside one is reported in its section and on standard error, not hidden.
 """
 from __future__ import annotations
 
 import html
 import importlib
+import sys
 import time
 from pathlib import Path
 
@@ -27,13 +28,7 @@ DEMO_SECTIONS = [
 
 def _load_section(spec: str):
     module_name, _, func_name = spec.partition(":")
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as e:
-        if e.name and module_name.startswith(e.name):
-            return None  # that area has not built its section yet
-        raise
-    return getattr(module, func_name, None)
+    return getattr(importlib.import_module(module_name), func_name)
 
 
 def _call_section(func, out_dir: Path, motifs: dict):
@@ -51,9 +46,9 @@ def _sections(out_dir: Path, motifs: dict, specs) -> list[str]:
     for spec in specs:
         t0 = time.perf_counter()
         try:
-            func = _load_section(spec)
-            fragment = _call_section(func, out_dir, motifs) if func is not None else None
-        except Exception as e:  # a broken section must not hide the gallery
+            fragment = _call_section(_load_section(spec), out_dir, motifs)
+        except Exception as e:  # a broken section must not hide the gallery, nor be hidden
+            print(f"demo: section {spec} failed: {e!r}", file=sys.stderr)
             fragment = f"<p class=error>{html.escape(spec)} failed: {html.escape(repr(e))}</p>"
         if fragment:
             took = f'<p class="meta">({html.escape(spec)}: {time.perf_counter() - t0:.1f} s)</p>'

@@ -43,8 +43,7 @@ def section_module():
 def test_gallery_links_a_preview_and_a_plot_per_motif(tmp_path, section_module):
     folder = _motifs(tmp_path / "motifs")
     index = demo.run_demo(folder, tmp_path / "out", sections=[
-        f"{section_module}:demo_section", f"{section_module}:broken", f"{section_module}:out_dir_only",
-        "breathless_kit.not_built_yet:demo_section"])
+        f"{section_module}:demo_section", f"{section_module}:broken", f"{section_module}:out_dir_only"])
     assert index == tmp_path / "out" / "index.html"
     page = index.read_text()
     links = set(re.findall(r'(?:href|src)="([^"]+)"', page))
@@ -58,9 +57,9 @@ def test_gallery_links_a_preview_and_a_plot_per_motif(tmp_path, section_module):
     (anim,) = [c for c in page_commands(preview) if c["type"] == "set_animation"]
     assert len(anim["animations"][0]["clip"]["tracks"][0]["keys"]) == 3 * 30 + 1  # 3 s at 30 fps
     assert "a short sway" in page and "green" in page
-    # Sections: added in order; a broken one says so; a module not built yet is skipped.
+    # Sections: added in order; a broken one says so.
     assert "<h2>extra section</h2>" in page and (index.parent / "extra.txt").read_text() == "nod,sway"
-    assert "this section broke" in page and "not_built_yet" not in page
+    assert "this section broke" in page
     assert "<p>only out</p>" in page  # a section without a motifs parameter gets out_dir only
     assert page.index("extra section") < page.index("this section broke") < page.index("only out")
 

@@ -354,6 +354,8 @@ class SimRobot(Robot):
 
     def _force_section(self, seconds: float, dampings) -> tuple[np.ndarray, np.ndarray]:
         self._check_link()
+        self.ft_zero = self.bias.copy()  # as on the arm: zero the sensor before force mode
+        self.note("zero force sensor")
         n = int(round(seconds / DT))
         steps = np.array_split(np.arange(n), len(dampings))
         q, v = self.q.copy(), np.zeros(6)

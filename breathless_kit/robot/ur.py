@@ -351,6 +351,8 @@ class URRobot(Robot):
         c = self.c
         frame = [0.0] * 6
         parts = []
+        self._call("zeroFtSensor", c.zeroFtSensor)  # force mode acts on what the sensor reads
+        self.note("zero force sensor")
         for damping in dampings:
             self._call("forceModeSetDamping", c.forceModeSetDamping, float(damping))
             self.note(f"force mode damping {damping:g}")

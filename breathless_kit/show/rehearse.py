@@ -71,9 +71,8 @@ class SimDancer:
     """The dancer's part on the simulated robot.
 
     Teach: she guides the arm through a gesture (the sim's scripted hand-guiding). Tap cue:
-    a firm push a few seconds in. Force hold and tug of war: she holds the flange, so the
-    arm does not creep under the sensor's offset — a steady counter-force equal to the
-    reading before the section (force mode moves the arm by what the sensor reads).
+    a firm push a few seconds in. Force hold and tug of war need nothing of her: the robot
+    zeroes its sensor first, so the arm only yields to real pushes.
     """
 
     def __init__(self, seed: int = 0):
@@ -88,11 +87,6 @@ class SimDancer:
             robot.guide(*hand_guiding(seconds, seed=int(self.rng.integers(1 << 30)), amplitude=0.25))
         elif kind == "wait_for_tap":
             robot.push(at=robot.state().timestamp + float(self.rng.uniform(1.0, min(6.0, max(1.5, seconds / 3)))))
-        elif kind in ("force_hold", "tug_of_war"):
-            f = np.mean([robot.state().tcp_force[:3] for _ in range(50)], axis=0)
-            size = float(np.linalg.norm(f))
-            if size > 1e-3:
-                robot.push(at=robot.state().timestamp, peak=size, rise=0.01, hold=seconds + 1.0, direction=-f)
 
 
 # --- the parent ----------------------------------------------------------------------

@@ -179,11 +179,14 @@ def spawn_emulator(host: str = "127.0.0.1", log=None, side_port: int = SIDE_PORT
 def start_emulator(host: str = "127.0.0.1", log=None, side_port: int = SIDE_PORT, timeout: float = 15.0):
     """Run an emulator on ``host`` (127.0.0.X) in a subprocess for the ``with`` block.
 
-    ``log``: path of the JSON-lines event log (default: a temporary file, kept as
-    ``handle.log``). Yields an :class:`EmulatorHandle`; SIGTERM on exit.
+    ``log``: path of the JSON-lines event log (default: a temporary file, readable as
+    ``handle.log`` inside the block and removed after it). Yields an
+    :class:`EmulatorHandle`; SIGTERM on exit.
     """
     handle = spawn_emulator(host, log, side_port, timeout)
     try:
         yield handle
     finally:
         handle.terminate()
+        if log is None:
+            handle.log.unlink(missing_ok=True)
