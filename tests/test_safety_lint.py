@@ -25,7 +25,7 @@ def elbow_sine(amp, freq, seconds=4.0, rate=500.0):
 
 def test_every_library_motif_passes_stage():
     files = motif_files("motifs")
-    assert len(files) == 16
+    assert len(files) >= 16  # the library, plus whatever the artist has added
     for f in files:
         r = lint_motif(load_motif(f), "stage")
         assert r.ok, r.summary()

@@ -218,8 +218,10 @@ class URRobot(Robot):
     # -- streaming ----------------------------------------------------------------------
     def _stream(self, t, q, lookahead, gain, stop, on_sample) -> StreamStats:
         """servoJ every 2 ms. The governor checks each block of CHECK_EVERY samples (vectorised)
-        just before it is sent; a refused command ends the block at the accepted prefix, then
-        the fault's ramp goes out. Garbage collection pauses while streaming."""
+        before it is sent; a refused command ends the block at the accepted prefix, then the
+        fault's ramp goes out. The checks for the next block run in the slack of the period
+        that sends the last sample of a block (before its ``waitPeriod``), so they never
+        delay a period. Garbage collection pauses while streaming."""
         import gc
 
         from ..safety import GovernorFault
@@ -232,35 +234,46 @@ class URRobot(Robot):
         stamps = np.empty(n)
         stats = StreamStats()
         err, k, fault = 0.0, 0, None
+
+        def next_block(b0):
+            """The governed samples from ``b0`` (and the fault that cut them short, if any)."""
+            nonlocal err
+            self._check()
+            if b0:       # actual against the target the controller tracks (one packet)
+                err = max(err, float(np.abs(np.array(r.getActualQ()) - np.array(r.getTargetQ())).max()))
+            try:
+                return gov.check_chunk(q[b0:b0 + CHECK_EVERY]), None
+            except GovernorFault as e:
+                return q[b0:b0 + e.accepted], e
+
         collecting = gc.isenabled()
         gc.disable()
         try:
-            for b0 in range(0, n, CHECK_EVERY):
-                if stop_requested(stop):
-                    stats.stopped_early = True
-                    break
-                self._check()
-                if b0:       # actual against the target the controller tracks (one packet)
-                    err = max(err, float(np.abs(np.array(r.getActualQ()) - np.array(r.getTargetQ())).max()))
-                try:
-                    block = gov.check_chunk(q[b0:b0 + CHECK_EVERY])
-                except GovernorFault as e:
-                    fault, block = e, q[b0:b0 + e.accepted]
-                for qk in block:
-                    start = c.initPeriod()
-                    stamps[k] = time.perf_counter()
-                    sent[k] = qk
-                    if not c.servoJ(qk.tolist(), 0.0, 0.0, DT, lookahead, gain):
-                        self._diagnose("servoJ")
-                    if on_sample is not None:
-                        on_sample(k, t[k], qk)
-                    k += 1
-                    c.waitPeriod(start)
-                if fault is not None:
-                    self._send_ramp(np.asarray(fault.ramp, dtype=float), lookahead, gain)
-                    self._gov = None
-                    fault.stats = self._finish(stats, sent[:k], stamps[:k], err)
-                    raise fault
+            block, fault = next_block(0) if n else (q[:0], None)
+            j = 0
+            while j < len(block):
+                start = c.initPeriod()
+                stamps[k] = time.perf_counter()
+                qk = block[j]
+                sent[k] = qk
+                if not c.servoJ(qk.tolist(), 0.0, 0.0, DT, lookahead, gain):
+                    self._diagnose("servoJ")
+                if on_sample is not None:
+                    on_sample(k, t[k], qk)
+                k += 1
+                j += 1
+                if j == len(block) and fault is None and k < n:
+                    if stop_requested(stop):
+                        stats.stopped_early = True
+                    else:
+                        block, fault = next_block(k)
+                        j = 0
+                c.waitPeriod(start)
+            if fault is not None:
+                self._send_ramp(np.asarray(fault.ramp, dtype=float), lookahead, gain)
+                self._gov = None
+                fault.stats = self._finish(stats, sent[:k], stamps[:k], err)
+                raise fault
         except RobotFault as e:
             self._gov = self._hist = None
             e.stats = self._finish(stats, sent[:k], stamps[:k], err)
