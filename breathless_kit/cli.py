@@ -7,9 +7,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import sys
 
 from .errors import UserError
+
+MAX_SAMPLES = 5e7
+"""Most samples ``breathless sample`` writes in one go (about 2.8 GB as N×7 floats)."""
 
 # Modules that add subcommands: each has ``register(subparsers)``; a subcommand's
 # handler takes the parsed arguments and returns the exit status.
@@ -40,9 +44,13 @@ def _cmd_sample(args) -> int:
     from .motif import load_motif
     from .trajectory import CSV_HEADER, save_trajectory
 
-    if args.rate <= 0:
-        raise UserError(f"--rate must be positive, got {args.rate:g}")
+    if not math.isfinite(args.rate) or args.rate <= 0:
+        raise UserError(f"--rate must be a positive number of samples per second, got {args.rate:g}")
     motif = load_motif(args.motif)
+    n = motif.duration * args.rate
+    if n > MAX_SAMPLES:
+        raise UserError(f"{args.motif}: {motif.duration:g} s at {args.rate:g} Hz is {n:.3g} samples, more than "
+                        f"{MAX_SAMPLES:.0e} fit in memory; lower --rate or the motif's duration")
     t, q = motif.sample(args.rate)
     if args.output:
         if not args.output.lower().endswith((".csv", ".npy")):

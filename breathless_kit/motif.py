@@ -110,11 +110,24 @@ class Motif:
 
     def times(self, rate: float = DEFAULT_RATE) -> np.ndarray:
         """Sample times from 0 to ``duration`` inclusive at ``rate`` Hz, shape (N,)."""
+        return self._times(rate, 0, None)
+
+    def _times(self, rate, start, stop) -> np.ndarray:
+        """Samples ``start … stop − 1`` of :meth:`times` (``stop`` None: to the end)."""
         n = int(math.floor(self.duration * rate + 1e-9)) + 1
-        t = np.arange(n) / rate
-        if t[-1] < self.duration - 1e-12:
+        stop = n if stop is None else min(stop, n)
+        t = np.arange(start, stop) / rate
+        if stop == n and (n - 1) / rate < self.duration - 1e-12:
             t = np.append(t, self.duration)
         return t
+
+    def sample_chunks(self, rate: float = DEFAULT_RATE, chunk: int = 65536):
+        """:meth:`sample` as consecutive ``(t, q)`` chunks of about ``chunk`` samples, for
+        streaming a long motif (a lint) with bounded memory."""
+        n = int(math.floor(self.duration * rate + 1e-9)) + 1
+        for i in range(0, n, chunk):
+            t = self._times(rate, i, i + chunk)
+            yield t, self.positions(t)
 
     def sample(self, rate: float = DEFAULT_RATE) -> tuple[np.ndarray, np.ndarray]:
         """``(t, q)``: times (N,) s and positions (N, 6) rad from 0 to duration inclusive."""

@@ -61,6 +61,18 @@ def test_duration_not_a_multiple_of_the_period_still_ends_at_duration(tmp_path):
     assert t[-1] == pytest.approx(1.0031) and t[-2] < t[-1]
 
 
+@pytest.mark.parametrize("duration", ["4", "1.0031"])
+def test_sample_chunks_join_up_to_the_closed_form(tmp_path, duration):
+    m = M.load_motif(write(tmp_path, GOOD.replace("duration: 4", f"duration: {duration}")))
+    chunks = list(m.sample_chunks(500, chunk=300))
+    assert all(len(t) <= 301 for t, _ in chunks[:-1])
+    t = np.concatenate([c[0] for c in chunks])
+    q = np.concatenate([c[1] for c in chunks])
+    assert t[0] == 0 and t[-1] == pytest.approx(float(duration))
+    assert np.all(np.diff(t) > 0) and len(t) == len(m.times(500))
+    np.testing.assert_allclose(q, closed_form(t), atol=1e-12)
+
+
 @pytest.mark.parametrize("order", [1, 2, 3])
 def test_derivatives_agree_with_finite_differences(tmp_path, order):
     m = M.load_motif(write(tmp_path, GOOD))

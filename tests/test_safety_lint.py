@@ -258,3 +258,30 @@ def test_uneven_sampling_uses_the_real_steps():
     v = max(f.value for f in r.findings if f.kind == "velocity")
     assert v == pytest.approx(0.5 * np.pi, rel=1e-3)
     assert [f.to_dict() for f in r.findings] == [f.to_dict() for f in lint(t, q, chunk=501).findings]
+
+
+def test_tcp_speed_hint_names_the_term_that_moves_the_tool_most():
+    from breathless_kit.motif import parse_motif
+
+    def reach(pan, lift, elbow):
+        return parse_motif({"name": "reach", "duration": 6, "facing": "audience", "joints": {
+            "shoulder_pan": {"terms": [{"amp": pan, "freq": 0.55}]},
+            "shoulder_lift": {"offset": -1.0, "terms": [{"amp": lift, "freq": 0.55}]},
+            "elbow": {"offset": 0.3, "terms": [{"amp": elbow, "freq": 0.55}]},
+            "wrist_1": {"offset": -0.9}}}, "reach.yaml")
+
+    def peak_tcp(m):  # by the spine's FK, the tip 5 cm along tool0's z
+        t, q = m.sample()
+        pose = ur5e.fk(q)
+        tip = pose[:, :3, 3] + 0.05 * pose[:, :3, 2]
+        return float(np.max(np.linalg.norm(np.diff(tip, axis=0), axis=1) / np.diff(t)))
+
+    r = lint_motif(reach(0.1, 0.3, 0.3))
+    tcp = [f for f in r.findings if f.kind == "tcp_speed"]
+    assert r.kinds() == {"tcp_speed"} and tcp
+    # independently: remove each term in turn and see which slows the tool most
+    without = {"shoulder_pan": peak_tcp(reach(0, 0.3, 0.3)), "shoulder_lift": peak_tcp(reach(0.1, 0, 0.3)),
+               "elbow": peak_tcp(reach(0.1, 0.3, 0))}
+    most = min(without, key=without.get)
+    assert without[most] < 0.7 * min(v for j, v in without.items() if j != most)  # a clear winner
+    assert f"lower amp or freq of joints.{most}.terms[0]" in tcp[0].hint

@@ -92,6 +92,27 @@ def test_motif_ending_mid_motion_gets_a_stop():
     assert np.abs(v0).max() > 0.5
     t, q = to_rest(m)
     np.testing.assert_allclose(q[0], q0, atol=1e-12)
+    p = get_profile("stage")
+    assert np.abs(q[-1] - q[-2]).max() / DT < 2 * p.jerk.max() * DT**2  # it ends at rest
+    assert t[-1] >= (np.abs(v0) / p.acceleration).max()  # braking from v0 takes at least |v0|/A
     t2, q2 = window(m, m, t, q, seconds=0.1)
     r = lint(t2[: -50], q2[: -50])  # the motif's end, then the stop
     assert r.ok, r.summary()
+
+
+def test_swing_past_the_dancer_is_slowed_to_the_near_dancer_tcp_speed():
+    """Panning the reaching arm across stage right at full joint speed moves the tool at
+    about 0.8 m/s beside the dancer (limit 0.25): the transition is planned again slower."""
+    a = np.array([np.pi / 2 + 0.6, -1.0, 0.5, -1.5, -np.pi / 2, 0.0])
+    b = a.copy()
+    b[0] = np.pi / 2 - 0.6
+    p = get_profile("stage")
+    td, direct = move(a, b)
+    fast = lint(td, direct)
+    assert fast.kinds() == {"tcp_speed"}
+    assert all(f.limit == p.tcp_speed_near_dancer for f in fast.findings)
+    t, q = transition(a, b)
+    assert lint(t, q, start=a).ok
+    assert t[-1] > td[-1] * 2  # slower, not rerouted: the pan alone moves
+    np.testing.assert_allclose(q[:, 1:], np.tile(a[1:], (len(q), 1)), atol=1e-9)
+    np.testing.assert_allclose(q[-1], b, atol=1e-9)

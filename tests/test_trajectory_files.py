@@ -81,3 +81,12 @@ def test_cli_sample_bad_motif_exits_2_without_traceback(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "joints.elbow.terms[0].amp" in err and "Traceback" not in err
     assert main(["sample", str(motif.with_name("missing.yaml"))]) == 2
+
+
+@pytest.mark.parametrize("rate", ["0", "-5", "nan", "inf", "1e9"])
+def test_cli_sample_bad_rate_exits_2(tmp_path, capsys, rate):
+    motif = tmp_path / "m.yaml"
+    motif.write_text("name: m\nduration: 2\njoints:\n  elbow: {offset: 1, terms: [{amp: 0.2, freq: 1}]}\n")
+    out = tmp_path / "m.csv"
+    assert main(["sample", str(motif), "--rate", rate, "-o", str(out)]) == 2
+    assert "--rate" in capsys.readouterr().err and not out.exists()

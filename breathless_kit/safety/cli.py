@@ -115,7 +115,7 @@ def _cmd_clean(args) -> int:
     get_profile(args.profile)
     if not 0 < args.max_deviation <= 0.02:
         raise UserError(f"--max-deviation {args.max_deviation:g}: give a value above 0 and at most 0.02 rad")
-    if args.rate <= 0:
+    if not (0 < args.rate < float("inf")):
         raise UserError(f"--rate {args.rate:g}: give a positive rate in Hz")
     out = Path(args.output)
     if out.suffix.lower() not in TRAJECTORY_SUFFIXES:

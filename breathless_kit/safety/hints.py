@@ -68,6 +68,29 @@ def contributing_term(motif, f, stage, profile):
     return best
 
 
+def tcp_term(motif, f, stage):
+    """The motif term whose removal slows the TCP most at the middle of the finding's span:
+    ``(joint, k)``, or None. The TCP velocity is Σ_j ∂p/∂q_j · q̇_j (∂p/∂q_j by central
+    differences), and each term adds its own share of q̇_j."""
+    from .geometry import tcp_positions
+
+    tm = np.array([0.5 * (f.t_start + f.t_end)])
+    q = motif.positions(tm)[0]
+    h = 1e-6
+    probe = np.concatenate([q + h * np.eye(6), q - h * np.eye(6)])
+    p = tcp_positions(probe, stage.tool_length)
+    jac = (p[:6] - p[6:]) / (2 * h)  # row j: ∂p/∂q_j (m/rad)
+    v = motif.derivative(tm, 1)[0] @ jac
+    best, gain = None, 1e-9
+    for i, j in enumerate(JOINT_NAMES):
+        for k, term in enumerate(motif.joints[j].terms):
+            share = float(term.derivative(tm, 1)[0]) * jac[i]
+            g = np.linalg.norm(v) - np.linalg.norm(v - share)
+            if g > gain:
+                best, gain = (j, k), g
+    return best
+
+
 def _geometry_fix(f, motif, stage, profile, joints) -> str:
     if motif is None:
         return f"change the pose of {', '.join(joints)} there"
@@ -107,6 +130,10 @@ def hint_for(f, profile, stage, motif=None, recording=False, detail=None) -> str
         if near:
             return f"{what}: move slower near the dancer (stage right), or face away from her"
         if motif is not None:
+            term = tcp_term(motif, f, stage)
+            if term is not None:
+                j, k = term
+                return f"{what}: lower amp or freq of joints.{j}.terms[{k}] (it moves the tool most there)"
             return f"{what}: lower the amps or freqs of the joints that move the tool most (shoulder_lift, elbow)"
         return f"{what}: slow the trajectory down (stretch time by ×{f.value / f.limit:.2f})"
     if k == "self_collision":

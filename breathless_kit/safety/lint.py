@@ -317,10 +317,9 @@ def lint(t, q, profile="stage", *, stage=None, start=None, recording=False, moti
 
 
 def lint_motif(motif, profile="stage", rate: float = 500.0, **kwargs) -> Report:
-    """Lint a motif sampled at ``rate`` Hz; hints name the motif's terms."""
-    t, q = motif.sample(rate)
+    """Lint a motif sampled at ``rate`` Hz, chunk by chunk (bounded memory); hints name its terms."""
     kwargs.setdefault("source", motif.source or motif.name)
-    return lint(t, q, profile, motif=motif, **kwargs)
+    return lint_chunks(motif.sample_chunks(rate, CHUNK), profile, motif=motif, **kwargs)
 
 
 __all__ = ["Linter", "lint", "lint_chunks", "lint_motif", "CHUNK"]

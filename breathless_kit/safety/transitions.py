@@ -101,11 +101,29 @@ def _chain(segments):
     return np.concatenate(ts), np.concatenate(qs)
 
 
-def _geometry_ok(q, profile, stage) -> bool:
-    from .geometry import clearances
+def _route(a, b, vias, qd_from, qdd_from, qd_to, qdd_to, p, dt):
+    """Chained point-to-point moves ``a → vias… → b`` (a pause at each via pose)."""
+    points = [a, *vias, b]
+    segs = []
+    for k, (x, y) in enumerate(zip(points[:-1], points[1:])):
+        first, last = k == 0, k == len(points) - 2
+        segs.append(move(x, y, qd_from if first else None, qdd_from if first else None,
+                         qd_to if last else None, qdd_to if last else None, p, dt))
+    return _chain(segs)
 
-    c = clearances(np.asarray(q, dtype=np.float32), stage, profile)
-    return not (c.self_ or c.floor or c.stand or c.dancer_zone)
+
+def _lint_route(t, q, p, st):
+    from .lint import lint
+
+    return lint(t, q, p, stage=st)
+
+
+def _slower(report, profile):
+    """The profile scaled so the TCP keeps under the speed findings of ``report``, or None."""
+    if not report.findings or report.kinds() - {"tcp_speed"}:
+        return None
+    factor = 0.9 * min(f.limit / f.value for f in report.findings)
+    return profile.scaled(factor, name=profile.name)
 
 
 def transition(q_from, q_to, qd_from=None, qdd_from=None, profile="stage", *, qd_to=None, qdd_to=None,
@@ -115,18 +133,17 @@ def transition(q_from, q_to, qd_from=None, qdd_from=None, profile="stage", *, qd
     Tries the direct move; when it would self-collide or touch the floor, stand or
     dancer zone, routes through safe intermediate wrist configurations (as the
     performance did): wrist_2, then wrist_1, then the whole wrist at their
-    :data:`SAFE_WRIST` values while the rest turns; then through the ready pose. Raises
-    :class:`UserError` when no route is clear.
+    :data:`SAFE_WRIST` values while the rest turns; then through the ready pose. Every
+    candidate is linted against the profile and the stage (every check); one whose only
+    findings are TCP speed (e.g. near the dancer zone) is planned again with slower
+    joint limits. Raises :class:`UserError` when no route lints clean.
 
     Returns ``(t, q)``: t (N,) s from 0, q (N, 6) rad; ``q[0]`` is ``q_from`` and the last
     sample is ``q_to`` arriving with ``qd_to`` / ``qdd_to`` (default: at rest).
     """
     p, st = get_profile(profile), get_stage(stage)
     a, b = _state(q_from), _state(q_to)
-    direct = move(a, b, qd_from, qdd_from, qd_to, qdd_to, p, dt)
-    if _geometry_ok(direct[1], p, st):
-        return direct
-    routes = []
+    routes = [[]]  # the direct move first
     # move the wrist joints concerned to their safe values first, turn, then back:
     # wrist_2 alone (the tool swings clear of the arm), wrist_1 alone, the whole wrist
     for joints in ([4], [3], [3, 4, 5]):
@@ -137,16 +154,21 @@ def transition(q_from, q_to, qd_from=None, qdd_from=None, profile="stage", *, qd
     ha[0], hb[0] = a[0], b[0]
     routes.append([ha, hb])
     for vias in routes:
-        segs = [move(a, vias[0], qd_from, qdd_from, None, None, p, dt)]
-        for x, y in zip(vias[:-1], vias[1:]):
-            segs.append(move(x, y, profile=p, dt=dt))
-        segs.append(move(vias[-1], b, None, None, qd_to, qdd_to, p, dt))
-        t, q = _chain(segs)
-        if _geometry_ok(q, p, st):
-            return t, q
+        plan = p
+        for _ in range(3):  # the profile's limits, then slower for the TCP
+            try:
+                t, q = _route(a, b, vias, qd_from, qdd_from, qd_to, qdd_to, plan, dt)
+            except UserError:  # e.g. arriving faster than the slower limits allow
+                break
+            report = _lint_route(t, q, p, st)
+            if report.ok:
+                return t, q
+            plan = _slower(report, plan)
+            if plan is None:
+                break
     raise UserError("no safe transition found between these poses (direct, via the folded wrist and via the "
-                    "ready pose all come too close to the arm itself, the stand, the floor or the dancer zone): "
-                    "start the next section from a more open pose")
+                    "ready pose all come too close to the arm itself, the stand, the floor or the dancer zone, "
+                    "or move the tool too fast near it): start the next section from a more open pose")
 
 
 def motif_state(motif, at: str = "start"):
