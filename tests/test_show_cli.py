@@ -53,6 +53,18 @@ def test_parse_command():
     for bad in ("goto", "goto 0", "dance", "skip x"):
         with pytest.raises(ValueError):
             parse_command(bad)
+    with pytest.raises(ValueError, match="whole number"):
+        parse_command("goto five")
+
+
+def test_show_help_documents_the_operator_commands(capsys):
+    from breathless_kit.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["show", "--help"])
+    out = capsys.readouterr().out
+    for command in ("go", "hold", "skip [N]", "goto N", "status", "stop"):
+        assert f"\n  {command}" in out, out
 
 
 def test_rehearse_command_writes_the_report(tmp_path):
@@ -123,6 +135,17 @@ def test_live_show_widget_callback(tmp_path, monkeypatch):
             show.press("dance")
     finally:
         show.close()
+
+
+def test_live_show_under_ci_leaves_no_temporary_folder(monkeypatch):
+    monkeypatch.setenv("CI", "1")
+    from breathless_kit.show.live import open_show
+
+    show = open_show(SHORT, audio=False)
+    folder = show.runner.state_path.parent
+    assert folder.is_dir() and folder.name.startswith("breathless-live-")
+    show.close()
+    assert not folder.exists() and show.status()["cues"] == 7
 
 
 def test_demo_section(tmp_path, monkeypatch):

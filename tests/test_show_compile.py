@@ -94,6 +94,21 @@ def test_song_twice_is_an_error_and_runs_are_warnings(tmp_path):
     assert not lint_show(show).ok
 
 
+def test_high_energy_run_is_a_warning_not_an_error(tmp_path):
+    from breathless_kit.show.compile import categories
+
+    material = [("Wave", "waving", "None"), ("Bow", "bow", "None")]
+    seq = [("Wave", 10, "", "", ""), ("Wave", 10, "", "", ""), ("Wave", 10, "", "", ""), ("Bow", 10, "", "", ""),
+           ("Wave", 10, "", "", ""), ("Wave", 10, "", "", "")]
+    write_csv_sheet(tmp_path, None, material, seq)
+    show = compile_show(load_sheet(tmp_path, motifs=MOTIFS))
+    assert [categories(p) for p in show.plans][:4] == [{"high_energy"}] * 3 + [set()]
+    runs = [f for f in show.findings if f.kind == "high_energy_run"]
+    assert [(f.severity, f.cue, f.row) for f in runs] == [("warning", 0, 2)]    # the run of two after the bow: fine
+    assert "3 high-energy cues in a row" in runs[0].hint and "alternated" in runs[0].hint
+    assert lint_show(show).ok                                                   # a warning does not stop the show
+
+
 def test_summary(short):
     s = short.summary()
     sheet = load_sheet(SHORT)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from breathless_kit.errors import UserError
 from breathless_kit.robot import connect
 from breathless_kit.show.compile import compile_show
 from breathless_kit.show.display import CueDisplay
@@ -53,6 +54,11 @@ def test_state_json_and_lighting_view(waiting_runner):
         assert "Preset; /eos/cue/1/fire" in page and "Dawn; /eos/cue/2/fire" in page
         with pytest.raises(urllib.error.HTTPError):
             urllib.request.urlopen(d.url + "nope")
+        port = int(d.url.rsplit(":", 1)[1].strip("/"))
+        with pytest.raises(UserError, match=f"127.0.0.1:{port}: cannot listen there.*--display"):
+            CueDisplay(waiting_runner.status, port=port)            # busy: a message, not a traceback
+    with pytest.raises(UserError, match="--display-host"):
+        CueDisplay(waiting_runner.status, host="no-such-host.invalid")
 
 
 def test_page_in_chromium_updates_without_reload(waiting_runner, tmp_path):
@@ -81,3 +87,25 @@ def test_page_in_chromium_updates_without_reload(waiting_runner, tmp_path):
     assert polls["n"] > 3                      # it kept polling /state
     assert text_of(html, "current-cue") == "2  Alarm"
     assert text_of(html, "next-cue") == "3  Teach me"
+
+
+def test_countdown_ticks_between_polls_and_lighting_view_in_chromium(waiting_runner):
+    frozen = dict(waiting_runner.status(), phase="body", countdown_s=125.0, countdown="2:05")
+    polls = {"n": 0}
+
+    def status():                   # /state answers once with 2:05 left, then stops answering
+        polls["n"] += 1
+        if polls["n"] > 2:          # (the page's own pre-fill and its first poll)
+            raise ConnectionError("runner gone")
+        return frozen
+
+    with CueDisplay(status) as d:
+        html = dump_dom(d.url, wait_ms=3200)
+    left = text_of(html, "countdown")
+    m, s = map(int, left.split(":"))
+    assert 120 <= 60 * m + s <= 123, left          # ticked down on the page's clock, with no new /state
+    with CueDisplay(waiting_runner.status) as d:
+        light = dump_dom(d.url + "lighting", wait_ms=1500)
+    assert text_of(light, "current-cue") == "1  Tap to begin" and text_of(light, "next-cue") == "2  Alarm"
+    assert text_of(light, "current-lighting") == "Preset; /eos/cue/1/fire"
+    assert text_of(light, "next-lighting") == "Dawn; /eos/cue/2/fire"

@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 
 from breathless_kit.robot import connect
+from breathless_kit.robot.sim import SimRobot
 from breathless_kit.show.compile import compile_show
 from breathless_kit.show.rehearse import SimDancer, fault_times, parse_faults, rehearse
 from breathless_kit.show.runner import Runner, reentry
-from breathless_kit.show.state import ShowState, load_state, read_log
+from breathless_kit.show.state import ShowState, load_state, read_log, save_state
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = ROOT / "media" / "show" / "short"
@@ -46,6 +47,61 @@ def test_faults_recovered_in_process(short, tmp_path):
     assert [e["kind"] for e in events(log, "recovered")] == [k for _, k in faults]
     assert max(e["jump_rad"] for e in events(log, "resume")) < 0.01
     assert events(log, "tap")[0]["tapped"] and events(log, "teach_recorded")[0]["ok"]
+
+
+class Decelerating(SimRobot):
+    """A protective stop that is not instant: the arm coasts on at its speed, decelerating over
+    ``STOP_S`` (as a real UR5e does), so where it comes to rest is not the last command."""
+
+    STOP_S = 0.6
+
+    def _trigger(self, kind):
+        self.hit_q = self.q.copy()
+        if kind == "protective_stop":
+            self.q = self.q + self.qd * self.STOP_S / 2      # v²/2a with a = v / STOP_S
+        super()._trigger(kind)
+
+
+class StaleCommand(Decelerating):
+    """A controller that forgets where the arm went: after recovery its command is the pose the fault hit."""
+
+    def recover(self):
+        steps = super().recover()
+        self.cmd = self.hit_q.copy()
+        self.cmd_hist = np.tile(self.hit_q, (3, 1))
+        return steps
+
+
+def _stop_mid_motion(short, tmp_path, cls):
+    robots = []
+
+    def factory():
+        robots.append(cls(seed=5))
+        return robots[-1]
+
+    # the fault lands inside the first motif cue's body ("Alarm"), while the arm is moving
+    r = Runner(short, factory, tmp_path / "s.json", tmp_path / "l.jsonl", auto=True, dancer=SimDancer(5),
+               faults=[(14.0, "protective_stop")], durable=False)
+    r.run()
+    log = read_log(tmp_path / "l.jsonl")
+    return robots[0], events(log, "fault"), events(log, "resume")
+
+
+def test_resume_after_a_decelerating_protective_stop_starts_where_the_arm_stopped(short, tmp_path):
+    robot, faults, resumes = _stop_mid_motion(short, tmp_path, Decelerating)
+    assert [f["kind"] for f in faults] == ["protective_stop"] and faults[0]["injected"]
+    assert short.plans[faults[0]["cue"]].cue.kind == "motif"
+    coast = float(np.abs(np.subtract(faults[0]["q_rest"], robot.hit_q)).max())
+    assert coast > 0.01                    # the arm really moved on after the fault hit
+    assert len(resumes) == 1 and resumes[0]["jump_rad"] < 0.01
+    assert np.abs(np.subtract(resumes[0]["first_q"], faults[0]["q_rest"])).max() < 0.01
+
+
+def test_resume_jump_is_measured_not_constructed(short, tmp_path):
+    """The jump measure catches a resume that starts from the pose the fault hit, not where the arm is."""
+    robot, faults, resumes = _stop_mid_motion(short, tmp_path, StaleCommand)
+    coast = float(np.abs(np.subtract(faults[0]["q_rest"], robot.hit_q)).max())
+    assert resumes[0]["jump_rad"] == pytest.approx(coast, rel=0.2) and resumes[0]["jump_rad"] > 0.01
 
 
 def test_reentry_starts_at_rest_on_the_body(short):
@@ -117,26 +173,54 @@ def test_state_file_survives_kill_at_any_instant(tmp_path):
         assert isinstance(s, ShowState) and s.position > 0 and len(s.extra["pad"]) == 20000
         assert s.position != last
         last = s.position
-    assert not list(tmp_path.glob(".state.json.*.tmp")) or True
+    save_state(path, load_state(path), durable=False)       # the next runner's first save tidies up
+    assert not [p for p in tmp_path.iterdir() if p.name != "state.json"]
 
 
 def test_resume_after_killed_process_at_random_points(tmp_path):
-    rep = rehearse(SHORT, fast=True, faults="crash:3,protective_stop:1", seed=11, workdir=tmp_path,
+    seed = int.from_bytes(os.urandom(4), "little")    # new kill points every run; the seed reproduces them
+    rep = rehearse(SHORT, fast=True, faults="crash:4,protective_stop:1,timeout:1", seed=seed, workdir=tmp_path,
                    report=tmp_path / "r.json")
+    why = f"seed {seed}: {rep['faults_by_kind']}"
     assert json.loads((tmp_path / "r.json").read_text()) == rep
-    assert rep["cues_completed"] == rep["cues_total"] == 7 and rep["finished"]
-    assert rep["faults_injected"] == 4 and rep["faults_recovered"] == 4
-    assert rep["faults_by_kind"] == {"crash": {"injected": 3, "recovered": 3},
-                                     "protective_stop": {"injected": 1, "recovered": 1}}
-    assert rep["max_resume_jump_rad"] < 0.01 and rep["lint_violations"] == 0
+    assert rep["cues_completed"] == rep["cues_total"] == 7 and rep["finished"], why
+    assert rep["faults_injected"] == 6 and rep["faults_recovered"] == 6, why
+    assert rep["faults_by_kind"] == {"crash": {"injected": 4, "recovered": 4},
+                                     "protective_stop": {"injected": 1, "recovered": 1},
+                                     "timeout": {"injected": 1, "recovered": 1}}, why
+    assert rep["max_resume_jump_rad"] < 0.01 and rep["lint_violations"] == 0, why
     log = read_log(rep["log"])
     crashes = [e for e in log if e["event"] == "fault" and e["kind"] == "crash"]
-    assert len(crashes) == 3 and rep["runner_runs"] == 4
+    assert len(crashes) == 4 and rep["runner_runs"] >= 4, why
     for crash in crashes:    # the restarted runner continued at the cue and position the state held
-        start = next(e for e in log if e["event"] == "runner_start" and e["t_wall"] > crash["t_wall"])
-        assert start["cue"] == crash["cue"] and start["position"] == pytest.approx(crash["position"])
+        assert len(crash["arm_q"]) == 6                      # where the dead runner's arm was left
+        start = next((e for e in log if e["event"] == "runner_start" and e["t_wall"] > crash["t_wall"]), None)
+        if start is not None:                                # (none when it died closing the finished show)
+            assert start["cue"] == crash["cue"] and start["position"] == pytest.approx(crash["position"]), why
     starts = [e["cue"] for e in log if e["event"] == "cue_start"]
-    assert starts == sorted(starts) and set(starts) == set(range(7))   # no cue skipped, none replayed twice
+    assert starts == sorted(starts) and set(starts) == set(range(7)), why   # no cue skipped, none replayed
+
+
+def test_crash_jump_compares_with_the_dead_runners_arm(short, tmp_path):
+    from breathless_kit.show.rehearse import build_report
+
+    log = tmp_path / "l.jsonl"
+    entries = [{"event": "fault", "kind": "crash", "injected": True, "cue": 1, "arm_q": [0.0] * 6},
+               {"event": "runner_start", "cue": 1},
+               {"event": "resume", "kind": "crash", "cue": 1, "jump_rad": 0.0, "first_q": [0.0, 0.05, 0, 0, 0, 0]},
+               {"event": "recovered", "kind": "crash", "cue": 1}]
+    log.write_text("".join(json.dumps(e) + "\n" for e in entries))
+    rep = build_report(short, log, tmp_path / "none.json")
+    assert rep["max_resume_jump_rad"] == pytest.approx(0.05)      # the runner's own 0.0 is not the last word
+
+
+def test_pending_faults_from_the_log():
+    from breathless_kit.show.state import pending_faults
+
+    log = [{"event": "fault", "kind": "timeout", "fault_id": 0}, {"event": "recovered", "kind": "timeout"},
+           {"event": "fault", "kind": "protective_stop", "fault_id": 1}, {"event": "fault", "kind": "crash"}]
+    assert pending_faults(log) == (["protective_stop", "crash"], [0, 1])
+    assert pending_faults(log + [{"event": "show_end", "phase": "done"}])[0] == []
 
 
 def test_fault_plan():

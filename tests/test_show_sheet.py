@@ -108,6 +108,9 @@ MALFORMED = [
     ([("A", "stirring", "None")], [("A", 1, "song.txt", "", "")], ["column Music", ".wav"]),
     ([("A", "stirring", "None")], [("A", 1, "", "Wash; /eos/cue#1/fire", "")], ["column Lighting"]),
     ([("A", "stirring", "None")], [], ["no cues"]),
+    ([("W", "wait_for_tap", "threshold:-3")], [("W", "", "", "", "")], ["row 2, column Args", "threshold:-3", "positive"]),
+    ([("H", "force_hold", "seconds:abc")], [("H", "", "", "", "")], ["row 2, column Args", "seconds:abc"]),
+    ([("A", "stirring", "None"), ("A", "stirring", "None")], [("A", 1, "", "", "")], ["row 3, column Name", "unique"]),
 ]
 
 
@@ -168,3 +171,57 @@ def test_folders(tmp_path):
 def test_material_without_motif_folder(tmp_path):
     with pytest.raises(SheetError, match="no motif 'stirring'"):
         load_sheet(sheet(tmp_path), motifs=tmp_path / "empty")
+
+
+def raw_sheet(tmp_path, kind, material_rows, sequence_rows):
+    """A sheet written cell by cell (header included), to break its structure."""
+    if kind == "xlsx":
+        import openpyxl
+
+        wb = openpyxl.Workbook()
+        wb.active.title = "Material"
+        for r in material_rows:
+            wb.active.append(list(r))
+        ws = wb.create_sheet("Sequence")
+        for r in sequence_rows:
+            ws.append(list(r))
+        wb.save(tmp_path / "show.xlsx")
+        return tmp_path / "show.xlsx"
+    import csv
+
+    for tab, rows in (("Material", material_rows), ("Sequence", sequence_rows)):
+        with (tmp_path / f"Doc - {tab}.csv").open("w", newline="") as f:
+            csv.writer(f).writerows(rows)
+    return tmp_path
+
+
+STRUCTURE = [
+    # (material rows, sequence rows, expected fragments) — headers included
+    ([], [("Material", "Duration"), ("A", 3)], ["tab Material"]),
+    ([("Name", "Motif", "Args"), ("A", "stirring", "None")], [("Material", "Notes"), ("A", "hi")],
+     ["tab Sequence, row 1: missing column(s) Duration", "Material, Duration, Music"]),
+    ([("Name", "Args"), ("A", "None")], [("Material", "Duration"), ("A", 3)],
+     ["tab Material, row 1: missing column(s) Motif", "Name, Motif, Args"]),
+    ([("Name", "Motif", "Args"), ("A", "stirring", "None")], [], ["tab Sequence"]),
+]
+
+
+@pytest.mark.parametrize("kind", ["csv", "xlsx"])
+@pytest.mark.parametrize("material,sequence,expected", STRUCTURE)
+def test_malformed_structure(tmp_path, kind, material, sequence, expected):
+    with pytest.raises(SheetError) as e:
+        load_sheet(raw_sheet(tmp_path, kind, material, sequence), motifs=MOTIFS)
+    msg = str(e.value)
+    for fragment in expected:
+        assert fragment in msg, msg
+    assert "empty" in msg or "missing column" in msg or "no cues" in msg, msg
+
+
+def test_missing_tab_in_a_csv_folder(tmp_path):
+    write_csv_sheet(tmp_path, "Doc", GOOD_MATERIAL, GOOD_SEQUENCE)
+    (tmp_path / "Doc - Sequence.csv").unlink()
+    with pytest.raises(SheetError, match="Doc - Material.csv has no tab Sequence.*Doc - Sequence.csv"):
+        load_sheet(tmp_path, motifs=MOTIFS)
+    (tmp_path / "Doc - Material.csv").rename(tmp_path / "Sequence.csv")
+    with pytest.raises(SheetError, match="Sequence.csv has no tab Material.*as Material.csv"):
+        load_sheet(tmp_path, motifs=MOTIFS)

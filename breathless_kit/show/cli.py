@@ -12,7 +12,13 @@ from ..errors import UserError
 
 
 def register(sub):
-    p = sub.add_parser("show", help="the operator console: run a cue sheet on the robot (GO, hold, skip, goto, stop)")
+    import argparse
+
+    from .console import COMMANDS
+
+    p = sub.add_parser("show", help="the operator console: run a cue sheet on the robot (GO, hold, skip, goto, stop)",
+                       description="The operator console: lint the sheet, then run it cue by cue from the terminal.",
+                       epilog=COMMANDS, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("sheet", metavar="SHEET", help="a cue sheet: .xlsx, or a folder with the Material/Sequence CSVs")
     p.add_argument("--robot", default="sim", help="sim (default) or ur:HOST")
     p.add_argument("--profile", default="stage", help="safety profile (default stage)")
@@ -99,7 +105,8 @@ def _cmd_rehearse(args) -> int:
             "max_resume_jump_rad", "lint_violations", "wall_s", "log")
     print(json.dumps({k: rep[k] for k in keys}, indent=1))
     ok = rep["finished"] and rep["cues_completed"] == rep["cues_total"] and \
-        all(v["injected"] == v["recovered"] for v in rep["faults_by_kind"].values())
+        all(v["injected"] == v["recovered"] for v in rep["faults_by_kind"].values()) and \
+        rep["faults_injected"] >= len(rep["faults_planned"])   # a fault that never landed proves nothing
     return 0 if ok else 1
 
 

@@ -15,12 +15,20 @@ input the console waits for the show to finish.
 """
 from __future__ import annotations
 
+import re
 import sys
 import threading
 
 from ..errors import UserError
 
 HELP = "commands: go (Enter), hold, skip [N], goto N, status, stop"
+COMMANDS = """operator commands (type one a line, then Enter):
+  go | g | <Enter>     start the show / the next cue (ends an open cue)
+  hold | h             hold the arm where it is (go continues from there)
+  skip [N] | s [N]     skip N cues (default 1; negative goes back)
+  goto N               go to cue N (as numbered on the display, from 1)
+  status | ?           print the current and next cue
+  stop | q             stop the show (the state is kept: run again to resume)"""
 
 
 def parse_command(line: str):
@@ -37,6 +45,8 @@ def parse_command(line: str):
         return ("stop", None)
     if word in ("status", "?"):
         return ("status", None)
+    if word in ("skip", "s", "goto") and rest and not re.fullmatch(r"[+-]?\d+", rest[0]):
+        raise ValueError(f"{word} {rest[0]}: give a whole number, e.g. 'skip 2', 'skip -1' or 'goto 5'")
     if word in ("skip", "s"):
         return ("skip", int(rest[0]) if rest else 1)
     if word == "goto" and rest:

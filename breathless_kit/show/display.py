@@ -4,7 +4,7 @@
 
 - ``/`` — current cue and its notes, next cue, countdown (ids ``current-cue``,
   ``current-notes``, ``next-cue``, ``countdown``), updated live by polling ``/state``
-  with ``fetch`` — no reload;
+  with ``fetch`` — no reload; between polls the countdown ticks on in the page itself;
 - ``/lighting`` — the Lighting column of the current and next cue (ids
   ``current-lighting``, ``next-lighting``);
 - ``/state`` — the runner's :meth:`~breathless_kit.show.runner.Runner.status` as JSON.
@@ -18,7 +18,11 @@ import json
 import threading
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
+from ..errors import UserError
+
 POLL_MS = 250
+TICK_MS = 100
+"""The countdown is redrawn this often (ms) from the last /state and the page's own clock."""
 
 _STYLE = """
 body { background:#000; color:#fff; font-family: system-ui, sans-serif; margin:0; padding:2vh 3vw; }
@@ -31,17 +35,32 @@ body { background:#000; color:#fff; font-family: system-ui, sans-serif; margin:0
 """
 
 _SCRIPT = """
+let last = null, lastAt = 0;
+function mmss(sec) {
+  const s = Math.ceil(Math.max(0, sec)), h = Math.floor(s / 3600), m = Math.floor(s %% 3600 / 60), r = s %% 60;
+  const two = x => String(x).padStart(2, '0');
+  return h ? h + ':' + two(m) + ':' + two(r) : m + ':' + two(r);
+}
+function show(s) {
+  const cue = c => c ? (c.number + '  ' + c.label) : '—';
+  const view = render(s, cue);
+  // between polls the countdown ticks on here, smoothly, while the cue body runs
+  if (s.phase === 'body' && view['countdown'] === s.countdown)
+    view['countdown'] = mmss(s.countdown_s - (performance.now() - lastAt) / 1000);
+  for (const [id, text] of Object.entries(view)) {
+    const el = document.getElementById(id);
+    if (el && el.textContent !== text) el.textContent = text;
+  }
+}
 async function poll() {
   try {
     const s = await (await fetch('/state', {cache: 'no-store'})).json();
-    const cue = c => c ? (c.number + '  ' + c.label) : '—';
-    for (const [id, text] of Object.entries(render(s, cue))) {
-      const el = document.getElementById(id);
-      if (el && el.textContent !== text) el.textContent = text;
-    }
+    last = s; lastAt = performance.now();
+    show(s);
   } catch (e) { document.getElementById('phase').textContent = 'reconnecting…'; }
   setTimeout(poll, %(poll)d);
 }
+setInterval(() => { if (last) show(last); }, %(tick)d);
 poll();
 """
 
@@ -83,7 +102,7 @@ def page(status: dict, view: str = "dancer") -> str:
         render = _MAIN_RENDER
     return (f'<!doctype html><html><head><meta charset="utf-8"><title>breathless cue display</title>'
             f'<meta name="viewport" content="width=device-width, initial-scale=1"><style>{_STYLE}</style></head>'
-            f'<body>{body}<div id="phase"></div><script>{render}{_SCRIPT % {"poll": POLL_MS}}</script>'
+            f'<body>{body}<div id="phase"></div><script>{render}{_SCRIPT % {"poll": POLL_MS, "tick": TICK_MS}}</script>'
             f'</body></html>')
 
 
@@ -117,7 +136,11 @@ class CueDisplay:
                 pass
 
         ThreadingHTTPServer.allow_reuse_address = True
-        self.server = ThreadingHTTPServer((host, int(port)), Handler)
+        try:
+            self.server = ThreadingHTTPServer((host, int(port)), Handler)
+        except (OSError, OverflowError) as e:
+            raise UserError(f"cue display on {host}:{port}: cannot listen there ({e}); give another --display "
+                            "PORT (0 picks a free one) or an address of this machine for --display-host") from None
         self.server.daemon_threads = True
         self.thread = threading.Thread(target=self.server.serve_forever, name="cue-display", daemon=True)
 

@@ -34,10 +34,14 @@ class LiveShow:
         kind, _ = parse_robot(robot)
         self.show = compile_show(sheet, profile=profile)
         name = Path(sheet).stem.replace(" ", "_") or "show"
+        self._scratch = None   # a temporary folder of ours, removed by close()
         if state is None:  # under CI a fresh folder each run; on stage a fixed one, so a crash resumes
             import tempfile
 
-            folder = Path(tempfile.mkdtemp(prefix="breathless-live-")) if running_in_ci() else Path("out") / "live" / name
+            if running_in_ci():
+                folder = self._scratch = Path(tempfile.mkdtemp(prefix="breathless-live-"))
+            else:
+                folder = Path("out") / "live" / name
             state = folder / "state.json"
         state = Path(state)
         state.parent.mkdir(parents=True, exist_ok=True)
@@ -131,6 +135,10 @@ class LiveShow:
         self.runner.audio.close()
         if self.runner.robot is not None:
             self.runner.robot.close()
+        if self._scratch is not None:
+            import shutil
+
+            shutil.rmtree(self._scratch, ignore_errors=True)
 
 
 def open_show(sheet, robot="sim", **options) -> LiveShow:

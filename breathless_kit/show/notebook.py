@@ -54,8 +54,9 @@ def write_notebook(sheet_path, out, robot: str = "sim"):
     out.parent.mkdir(parents=True, exist_ok=True)
     nb = nbformat.v4.new_notebook()
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
-    for kind, src in notebook_cells(sheet_path, robot, notebook_dir=out.parent):
+    for k, (kind, src) in enumerate(notebook_cells(sheet_path, robot, notebook_dir=out.parent)):
         cell = nbformat.v4.new_markdown_cell(src) if kind == "markdown" else nbformat.v4.new_code_cell(src)
+        cell.id = f"cell-{k:03d}"   # stable ids: generating it again changes nothing
         nb.cells.append(cell)
     nbformat.write(nb, str(out))
     return out

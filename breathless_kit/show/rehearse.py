@@ -4,10 +4,19 @@ A parent process supervises a child runner process. The child runs the show on
 ``connect("sim")`` (fast or real time) and plays the dancer's part (:class:`SimDancer`:
 it guides the arm in teach sections and pushes it at ``wait_for_tap`` cues). Faults
 are drawn at random show times (seeded): ``protective_stop``, ``disconnect`` and
-``timeout`` are injected into the simulated controller; ``crash`` is the parent
-killing the child (SIGKILL) once the saved show clock passes the crash time, then
-starting a new child that resumes from the saved state. The simulated arm's pose is
-part of that state (a real arm keeps its pose when the laptop dies).
+``timeout`` are injected into the simulated controller; ``crash`` is the child
+SIGKILLing itself (:func:`crash_watch`, a watcher thread) at a random instant
+shortly after its show clock passes the crash time (mid-stream, mid-save or between
+saves); the parent sees the kill, logs it and starts a new
+child that resumes from the saved state. The simulated arm outlives the runner the way
+a real arm outlives the laptop: the child keeps the sim's actual pose in ``arm.npy``
+after every controller block, and the next child's sim starts there (not at the
+runner's last saved pose, which can be behind).
+
+``max_resume_jump_rad`` is the largest difference between the first command after a
+resume and where the arm really was: its measured pose and where it came to rest after
+an in-process fault (after its own deceleration), and for a crash the pose the killed
+process's arm was left at (``arm_q`` of the crash entry in the log).
 
 The report (``--report R.json``)::
 
@@ -92,7 +101,7 @@ class SimDancer:
 # --- the parent ----------------------------------------------------------------------
 
 def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, display=None,
-             workdir=None, osc=None, poll: float = 0.01, quiet: bool = True) -> dict:
+             workdir=None, osc=None, quiet: bool = True) -> dict:
     """Rehearse ``sheet`` on the simulated robot; returns (and writes to ``report``) the report dict."""
     from .compile import compile_show
     from .sheet import load_sheet
@@ -106,43 +115,39 @@ def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, 
     workdir = Path(workdir) if workdir else Path(tempfile.mkdtemp(prefix="breathless-rehearsal-"))
     workdir.mkdir(parents=True, exist_ok=True)
     state_path, log_path = workdir / "state.json", workdir / "show.jsonl"
-    for p in [state_path, log_path, *workdir.glob("state.teach*.npy")]:
+    for p in [state_path, log_path, workdir / ARM_FILE, *workdir.glob("state.teach*.npy")]:
         p.unlink(missing_ok=True)
     config = {"sheet": str(Path(sheet).resolve()), "fast": fast, "seed": seed, "faults": plan,
               "state": str(state_path), "log": str(log_path), "display": display, "osc": osc}
     (workdir / "rehearsal.json").write_text(json.dumps(config, indent=1))
     crashes = [t for t, k in plan if k == "crash"]
+    kill_rng = np.random.default_rng([seed, 7])   # the instant within the runner's cycle: random too
     wall0, runs = time.perf_counter(), 0
     env = dict(os.environ)
     if fast:
         env.setdefault("SDL_AUDIODRIVER", "dummy")
     while True:
         runs += 1
-        child = subprocess.Popen([sys.executable, "-m", "breathless_kit.show.rehearse", "--child",
-                                  str(workdir / "rehearsal.json")], env=env,
-                                 stdout=subprocess.DEVNULL if quiet else None, stderr=subprocess.PIPE)
-        killed = False
-        while child.poll() is None:
-            time.sleep(poll)
-            if crashes:
-                try:
-                    st = load_state(state_path)
-                except UserError:
-                    st = None  # being replaced this instant
-                if st is not None and st.show_time >= crashes[0] and st.phase not in ("done", "stopped"):
-                    child.send_signal(signal.SIGKILL)
-                    child.wait()
-                    killed = True
-                    st = load_state(state_path)   # what the dead runner left (it may have saved once more)
-                    with open(log_path, "a", encoding="utf-8") as f:
-                        f.write(json.dumps({"t_wall": time.time(), "event": "fault", "kind": "crash",
-                                            "injected": True, "cue": st.cue, "position": st.position,
-                                            "show_time": st.show_time, "planned_at": crashes[0]}) + "\n")
-                    crashes.pop(0)
-        err = child.stderr.read().decode(errors="replace") if child.stderr else ""
-        if killed:
-            continue
-        if child.returncode != 0:
+        argv = [sys.executable, "-m", "breathless_kit.show.rehearse", "--child", str(workdir / "rehearsal.json")]
+        if crashes:   # the child SIGKILLs itself at a random instant after the crash time (see crash_watch)
+            argv += [repr(crashes[0]), str(int(kill_rng.integers(1 << 30)))]
+        child = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL if quiet else None,
+                                 stderr=subprocess.PIPE)
+        _, err = child.communicate()
+        err = err.decode(errors="replace") if err else ""
+        if child.returncode == -signal.SIGKILL and crashes:
+            st = load_state(state_path)   # what the dead runner left
+            with open(log_path, "a", encoding="utf-8") as f:
+                f.write(json.dumps({"t_wall": time.time(), "event": "fault", "kind": "crash", "injected": True,
+                                    "cue": st.cue, "position": st.position, "show_time": st.show_time,
+                                    "planned_at": crashes[0], "arm_q": read_arm(workdir)}) + "\n")
+                if st.phase == "done":   # killed while closing a finished show: nothing to resume
+                    f.write(json.dumps({"t_wall": time.time(), "event": "recovered", "kind": "crash",
+                                        "cue": st.cue, "note": "the show had ended"}) + "\n")
+            crashes.pop(0)
+            if st.phase != "done":
+                continue
+        elif child.returncode != 0:
             raise UserError(f"rehearsal of {sheet}: the runner stopped (exit {child.returncode}):\n"
                             + err.strip()[-2000:])
         break
@@ -162,6 +167,11 @@ def build_report(show, log_path, state_path, wall_s=None, runs=None) -> dict:
     faults = [e for e in events if e["event"] == "fault"]
     recovered = [e for e in events if e["event"] == "recovered"]
     jumps = [e["jump_rad"] for e in events if e["event"] == "resume" and e.get("kind") != "hold"]
+    for k, e in enumerate(events):   # a crash: the new runner's first command against the dead one's arm
+        if e["event"] == "fault" and e["kind"] == "crash" and e.get("arm_q") is not None:
+            resume = next((r for r in events[k + 1:] if r["event"] in ("resume", "fault")), None)
+            if resume is not None and resume["event"] == "resume" and resume.get("first_q"):
+                jumps.append(float(np.abs(np.subtract(resume["first_q"], e["arm_q"])).max()))
     lint = next((e for e in events if e["event"] == "lint"), {})
     audio = [e["offset_ms"] for e in events if e["event"] == "audio" and e.get("offset_ms") is not None]
     by_kind = {}
@@ -188,10 +198,84 @@ def build_report(show, log_path, state_path, wall_s=None, runs=None) -> dict:
     }
 
 
+# --- the simulated arm outlives the runner -------------------------------------------
+
+ARM_FILE = "arm.npy"
+KILL_JITTER_S = 0.005
+"""A crash kills the runner up to this long (wall s) after its show clock passes the crash time."""
+
+
+def persist_arm(sim, workdir):
+    """Make ``sim`` keep its actual pose in ``workdir/arm.npy`` after every controller block.
+
+    A real arm keeps its pose when the laptop dies; so does the rehearsal's simulated arm.
+    The file is memory-mapped and double-buffered (two slots, then the slot number), so a
+    process killed mid-write leaves the previous pose whole; a write costs microseconds.
+    Returns ``sim``.
+    """
+    path = Path(workdir) / ARM_FILE
+    try:      # the same file across runners: never a moment without a whole pose in it
+        mem = np.load(path, mmap_mode="r+")
+        assert mem.shape == (3, 7) and mem.dtype == np.float64
+    except (OSError, ValueError, AssertionError):
+        mem = np.lib.format.open_memmap(path, mode="w+", dtype=np.float64, shape=(3, 7))
+    count = [0]
+    advance = sim._advance
+
+    def write():
+        count[0] += 1
+        slot = 1 + count[0] % 2
+        mem[slot, :6] = sim.q
+        mem[slot, 6] = sim.time
+        mem[0, 0] = slot          # one aligned 8-byte store: the switch to the new pose
+
+    def advance_and_write(*args, **kw):
+        try:
+            return advance(*args, **kw)
+        finally:
+            write()
+
+    sim._advance = advance_and_write
+    sim._arm_memory = mem         # keep the mapping alive with the robot
+    write()
+    return sim
+
+
+def read_arm(workdir) -> list | None:
+    """The simulated arm's last pose (6 floats, rad) kept by :func:`persist_arm`, or None."""
+    try:
+        mem = np.load(Path(workdir) / ARM_FILE, mmap_mode="r")
+        slot = int(mem[0, 0])
+        return [float(x) for x in mem[slot, :6]] if slot in (1, 2) else None
+    except (OSError, ValueError, IndexError):
+        return None
+
+
 # --- the child -----------------------------------------------------------------------
 
-def child_main(config_path) -> int:
-    """One runner process: resume the saved state (if any) and run to the end."""
+def crash_watch(runner, at: float, seed: int, started):
+    """Start a thread that SIGKILLs this process once ``runner``'s show clock passes ``at`` (s).
+
+    The kill comes a random 0–:data:`KILL_JITTER_S` wall seconds later, so it lands anywhere in
+    the runner's cycle: mid-stream, mid-save, between saves. ``started`` (an Event) is set at the
+    runner's first save: a runner is killed only once it has started.
+    """
+    import threading
+
+    delay = float(np.random.default_rng(seed).uniform(0.0, KILL_JITTER_S))
+
+    def watch():
+        started.wait()
+        while runner.state.show_time < at:
+            time.sleep(0.002)
+        time.sleep(delay)
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    threading.Thread(target=watch, name="crash", daemon=True).start()
+
+
+def child_main(config_path, crash_at=None, crash_seed=0) -> int:
+    """One runner process: resume the saved state (if any) and run to the end (or a crash at ``crash_at``)."""
     from ..robot import connect
     from .audio import Player
     from .compile import compile_show
@@ -199,19 +283,28 @@ def child_main(config_path) -> int:
     from .lighting import Lighting
     from .runner import Runner
 
+    import threading
+
     cfg = json.loads(Path(config_path).read_text())
+    workdir = Path(cfg["state"]).parent
     show = compile_show(cfg["sheet"])
     saved = load_state(cfg["state"])
     runs = saved.runs if saved else 0
-    q0 = saved.robot_q if saved and saved.robot_q else None
+    q0 = read_arm(workdir) or (saved.robot_q if saved and saved.robot_q else None)
 
-    def robot():
-        return connect("sim", q0=q0, realtime=not cfg["fast"], seed=cfg["seed"] * 1000 + runs)
+    started = threading.Event()
+
+    def robot():   # a reconnect too finds the arm where it is, not where this process started
+        sim = connect("sim", q0=read_arm(workdir) or q0, realtime=not cfg["fast"], seed=cfg["seed"] * 1000 + runs)
+        return persist_arm(sim, workdir)
 
     runner = Runner(show, robot, cfg["state"], cfg["log"], auto=True, dancer=SimDancer(cfg["seed"] * 7 + runs),
                     audio=Player(enabled=True), lighting=Lighting(cfg.get("osc")),
                     faults=[(t, k) for t, k in cfg["faults"] if k != "crash"],
-                    save_every=1.0 if cfg["fast"] else 0.25, durable=not cfg["fast"])
+                    save_every=1.0 if cfg["fast"] else 0.25, durable=not cfg["fast"],
+                    on_status=lambda status: started.set())
+    if crash_at is not None:
+        crash_watch(runner, crash_at, crash_seed, started)
     display = None
     if cfg.get("display") is not None:
         display = CueDisplay(runner.status, port=int(cfg["display"])).start()
@@ -252,7 +345,7 @@ def demo_section(out_dir) -> str:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--child":
-        sys.exit(child_main(sys.argv[2]))
+    if len(sys.argv) in (3, 5) and sys.argv[1] == "--child":
+        sys.exit(child_main(sys.argv[2], *([float(sys.argv[3]), int(sys.argv[4])] if len(sys.argv) == 5 else [])))
     print("usage: breathless rehearse SHEET (this module's --child is for the supervisor)", file=sys.stderr)
     sys.exit(2)

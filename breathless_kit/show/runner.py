@@ -30,7 +30,7 @@ from .audio import Player
 from .compile import PARK, CompiledShow, lint_show, require_clean
 from .lighting import Lighting
 from .sections import CuePlayer, reentry, segments
-from .state import ShowLog, ShowState, load_state, save_state
+from .state import ShowLog, ShowState, load_state, pending_faults, read_log, save_state
 
 MAX_RETRIES = 6
 """Faults in a row on one cue before the runner gives up and stops the show."""
@@ -88,6 +88,7 @@ class Runner(CuePlayer):
         self._lock = threading.Lock()
         self.stopped = False
         self._unrecovered: list = []   # faults (and crashes) not yet followed by a successful resume
+        self._rest_q = None            # where the arm came to rest after the last fault (rad), for the jump
 
     # -- operator ---------------------------------------------------------------------
     def command(self, name: str, arg=None):
@@ -128,8 +129,9 @@ class Runner(CuePlayer):
 
     def start(self):
         """Load the saved state (or a fresh one), lint, connect; returns the resume kind (or None)."""
-        if getattr(self, "_started", None) is not None:
+        if getattr(self, "_has_started", False):
             return None
+        self._has_started = True
         saved = load_state(self.state_path)
         if saved is not None and saved.sheet_digest != self.digest:
             raise UserError(f"{self.state_path}: this state belongs to another version of the show; "
@@ -148,6 +150,14 @@ class Runner(CuePlayer):
                        show_time=self.state.show_time, resumed=not fresh)
         if self.state.wall_start is None:
             self.state.wall_start = time.time()
+        # faults not yet followed by a resume: from the log (append-only, flushed), so a runner killed
+        # between logging a fault and saving the state still owes its recovery (and does not redo the fault)
+        self._unrecovered = [] if fresh else self._pending_faults()
+        if crashed and "crash" not in self._unrecovered:   # no supervisor logged it: say so here
+            self.log.write("fault", kind="crash", injected=False, cue=self.state.cue,
+                           position=round(self.state.position, 3), show_time=round(self.state.show_time, 3),
+                           message="the previous runner ended without closing the show")
+            self._unrecovered.append("crash")
         self._schedule_faults()
         try:
             self.audio.prepare()
@@ -155,16 +165,25 @@ class Runner(CuePlayer):
             self.log.write("audio_error", message=str(e).splitlines()[0])
             self.audio.enabled = False
         self._save()
-        self._started = "crash" if crashed else None
-        self._unrecovered = list(self.state.extra.get("unrecovered", [])) + (["crash"] if crashed else [])
+        self._started = ("crash" if crashed else self._unrecovered[-1]) if crashed or self._unrecovered else None
         return self._started
+
+    def _pending_faults(self) -> list:
+        """Kinds of the faults in the show log that no ``recovered`` entry has answered yet."""
+        path = self.log.path
+        events = read_log(path) if path is not None and Path(path).exists() else list(self.log.events)
+        kinds, fault_ids = pending_faults(events)
+        done = self.state.extra.setdefault("faults_done", [])
+        done.extend(k for k in fault_ids if k not in done)
+        return kinds
 
     def play_cue(self, index: int) -> ShowState:
         """Play one cue (the live-show notebook's cells): go to ``index``, play it, stop there."""
-        self.start()
+        resume_kind = self.start()
         if index != self.state.cue or self.state.phase in ("done", "stopped"):
             self._advance(index)
-        self._loop(None, stop_after=index)
+            resume_kind = None
+        self._loop(resume_kind, stop_after=index)
         return self.state
 
     def _loop(self, resume_kind, stop_after=None):
@@ -245,6 +264,13 @@ class Runner(CuePlayer):
         save_state(self.state_path, self.state, durable=self.durable)
         if self.on_status:
             self.on_status(self.status())
+
+    def _measured_q(self):
+        """The arm's measured pose (6,) rad, or None when the robot does not answer."""
+        try:
+            return np.asarray(self.robot.state().q, dtype=float).copy()
+        except Exception:  # noqa: BLE001 - a robot still faulted
+            return None
 
     def _advance(self, cue: int):
         self._set(cue=int(cue), position=0.0, phase="entry")
@@ -328,8 +354,10 @@ class Runner(CuePlayer):
         self._tick()      # the controller's clock ran on through the fault: when it happened
         now = self.state.show_time
         fid = self._match_fault(kind, now)
+        self._rest_q = self._measured_q() if steps is not None else None
         self.log.write("fault", kind=kind, message=str(e).splitlines()[0], cue=self.state.cue,
-                       position=round(position, 3), show_time=round(now, 3), injected=fid is not None)
+                       position=round(position, 3), show_time=round(now, 3), injected=fid is not None, fault_id=fid,
+                       q_rest=None if self._rest_q is None else np.round(self._rest_q, 6).tolist())
         for k, msg in enumerate(failures):
             self.log.write("recover_failed", kind=kind, attempt=k + 1, message=msg)
         if steps is not None:
@@ -383,12 +411,17 @@ class Runner(CuePlayer):
             if self.state.cue != cue.index:   # the operator skipped away from it
                 return False
             return self._play_cue(plan, resume_kind or "blocked")
-        first = stats.q_sent[0] if stats.samples_sent and stats.q_sent is not None else target
+        first = np.asarray(stats.q_sent[0] if stats.samples_sent and stats.q_sent is not None else target)
         self._tick()
         if resume_kind is not None:
-            jump = float(np.abs(np.asarray(first) - before.q).max())
+            # the jump: the first command after the fault against where the arm really is — measured
+            # just now and where it came to rest after the fault (after its own deceleration)
+            refs = [before.q] + ([self._rest_q] if self._rest_q is not None else [])
+            jump = max(float(np.abs(first - r).max()) for r in refs)
+            self._rest_q = None
             self.log.write("resume", kind=resume_kind, cue=cue.index, position=round(s.position, 3),
-                           jump_rad=jump, transition_s=round(stats.duration_s, 3), show_time=round(s.show_time, 3))
+                           jump_rad=jump, first_q=np.round(first, 6).tolist(),
+                           transition_s=round(stats.duration_s, 3), show_time=round(s.show_time, 3))
             for k in self._unrecovered:   # back on track: every fault since the last good resume
                 self.log.write("recovered", kind=k, cue=cue.index)
             self._unrecovered.clear()

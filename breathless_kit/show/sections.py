@@ -202,9 +202,15 @@ class CuePlayer:
             self._save()
         t, q = self._replay(plan)
         k0 = self._replay_index(plan, t)
-        self.robot.move_to(q[k0])
+        t, q = t[k0:], q[k0:]
+        if k0 > 0:   # resuming inside the replay: blend in from rest, as reentry() does for motifs
+            from .compile import fade_weight
+
+            w = fade_weight(t - t[0], min(FADE, max(t[-1] - t[0], 1.0 / self.show.rate)))
+            q = q[0] + w[:, None] * (q - q[0])
+        self.robot.move_to(q[0])
         self._tick()
-        self._stream(t[k0:], q[k0:], seconds)
+        self._stream(t, q, seconds)
         with self._lock:
             self.state.position = plan.body_duration
         self._save()

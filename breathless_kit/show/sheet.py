@@ -194,6 +194,12 @@ def _csv_pair(folder: Path, prefer: str | None = None):
     if len(docs) > 1:
         raise SheetError(f"{folder}: several cue sheets ({'; '.join(docs)}); give one of the CSV files "
                          "or keep one document per folder")
+    for have, want in (("Material", "Sequence"), ("Sequence", "Material")):   # one tab of the pair is missing
+        found = sorted(folder.glob(f"* - {have}.csv")) or [p for p in [plain[have]] if p.exists()]
+        if found:
+            other = found[0].name.replace(f"{have}.csv", f"{want}.csv")
+            raise SheetError(f"{folder}: no cue sheet here: {found[0].name} has no tab {want} beside it; "
+                             f"export the {want} tab too (as {other})")
     raise SheetError(f"{folder}: no cue sheet here; export the tabs as '<Document> - Material.csv' and "
                      "'<Document> - Sequence.csv' (File > Download > CSV in Google Sheets) or name them "
                      "Material.csv and Sequence.csv")

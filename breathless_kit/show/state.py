@@ -45,7 +45,7 @@ def save_state(path, state: ShowState, durable: bool = True) -> None:
     """Write ``state`` atomically (temp file + rename; ``durable`` also fsyncs for power loss)."""
     path = Path(path)
     state.updated = time.time()
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp = path.with_name(f".{path.name}.tmp")   # one name: a writer killed mid-write leaves it for the next save
     data = json.dumps(asdict(state))
     with open(tmp, "w", encoding="utf-8") as f:
         f.write(data)
@@ -104,3 +104,21 @@ def read_log(path) -> list:
         except ValueError:
             continue
     return out
+
+
+def pending_faults(events) -> tuple[list, list]:
+    """``(kinds, fault_ids)`` of the faults in show-log ``events`` not yet answered by ``recovered``.
+
+    A ``show_end`` closes the account. ``fault_ids`` are the injected faults' indices (rehearsal).
+    """
+    kinds, ids = [], []
+    for e in events:
+        if e.get("event") == "show_end":
+            kinds = []
+        elif e.get("event") == "fault":
+            kinds.append(e.get("kind"))
+            if e.get("fault_id") is not None:
+                ids.append(e["fault_id"])
+        elif e.get("event") == "recovered" and e.get("kind") in kinds:
+            kinds.remove(e["kind"])
+    return kinds, ids
