@@ -113,8 +113,11 @@ def _refused(host):
 
 
 def test_cli_rejects_a_non_loopback_host(capsys):
-    assert main(["emulator", "--host", "10.1.2.3"]) == 2
-    assert "loopback" in capsys.readouterr().err
+    for host in ("10.1.2.3", "127.example.org", "127.0.0.300"):
+        assert main(["emulator", "--host", host]) == 2
+        assert "loopback" in capsys.readouterr().err
+    assert main(["emulator", "--host", "127.0.0.29", "--side-port", "30004"]) == 2
+    assert "--side-port 30004" in capsys.readouterr().err
 
 
 def test_an_unwritable_log_is_a_user_error(tmp_path):

@@ -253,3 +253,61 @@ def test_stop_script_stops_playing():
     _send(c, 255)
     c.step()
     assert c.runtime_state == st.STOPPED and c.snapshot()["robot_status_bits"] == (1,)
+
+
+def _bunched_schedule(n_steps, seed):
+    """Packages per step as a loaded machine delivers them: mostly one; a stalled step thread
+    (k packages read at once, then k-1 catch-up steps with none); late packages (0, then 2)."""
+    rng = np.random.default_rng(seed)
+    counts = []
+    while len(counts) < n_steps:
+        r = rng.random()
+        if r < 0.15:
+            k = int(rng.integers(2, 6))
+            counts += [k] + [0] * (k - 1)
+        elif r < 0.25:
+            counts += [0, 2]
+        else:
+            counts.append(1)
+    return counts[:n_steps]
+
+
+def _stream_bunched(peak_speed, lookahead, gain, seed=5, seconds=2.0):
+    """A servoJ sine whose fastest speed is ``peak_speed`` rad/s on joint 0, fed through the
+    server's own package decoding (:meth:`Emulator.apply_inputs`) in bunches: (controller, targets)."""
+    from breathless_kit.robot.emulator.server import Emulator
+
+    emu = Emulator(log_path=None)
+    c = emu.controller
+    c.ft_noise = 0.0
+    c.load_program(script.parse_program(HEADER.format(f=0, i=0)))
+    n = int(seconds / st.DT)
+    amp, w = 0.5, peak_speed / 0.5
+    targets = [ur5e.HOME + np.array([amp * math.sin(w * k * st.DT), 0, 0, 0, 0, 0]) for k in range(1, n + 1)]
+    sent = 0
+    for count in _bunched_schedule(n, seed):
+        for _ in range(count):
+            if sent < n:
+                values = {"input_int_register_0": 11}
+                values.update({f"input_double_register_{i}": v for i, v in
+                               enumerate([*targets[sent], 0.0, 0.0, st.DT, lookahead, gain])})
+                emu.apply_inputs(values, session=1)
+                sent += 1
+        c.step()
+        if c.safety_mode != st.NORMAL:
+            break
+    return c, targets[:sent]
+
+
+@pytest.mark.parametrize("lookahead, gain", [(0.2, 1000), (0.1, 300)])
+def test_fast_legal_servoj_stream_in_bunches_through_the_server_never_stops(lookahead, gain):
+    """A stalled 500 Hz step reading several packages at once must not see a false speed."""
+    c, targets = _stream_bunched(3.0, lookahead, gain)  # 3.0 rad/s: legal, close to π
+    assert c.safety_mode == st.NORMAL, c.counts
+    assert c.ticks == 1000 and len(targets) > 990  # the whole stream ran
+    assert abs(c.q[0] - targets[-1][0]) < 0.05
+
+
+def test_too_fast_servoj_stream_in_bunches_still_stops():
+    c, _ = _stream_bunched(3.4, 0.2, 1000)  # above π rad/s: the controller must refuse it
+    assert c.safety_mode == st.PROTECTIVE_STOP

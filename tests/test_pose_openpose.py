@@ -96,6 +96,22 @@ def test_empty_or_missing_folder_and_too_short(tmp_path, capsys):
     assert "needs at least 15" in capsys.readouterr().err
 
 
+def test_flags_that_are_not_numbers_exit_2(busy, capsys):
+    folder, _ = busy
+    for flag, value in [("--threshold", "nan"), ("--fps", "nan"), ("--fps", "inf"), ("--cutoff", "nan")]:
+        assert main(["fit-pose", str(folder), flag, value]) == 2
+        assert f"{flag} must be" in capsys.readouterr().err
+
+
+def test_two_clips_in_one_folder_are_refused(tmp_path, capsys):
+    make_openpose_clip(tmp_path, seconds=1.0, fps=30, noise=0, bystander=False, dropouts=False)
+    make_openpose_clip(tmp_path / "b", seconds=1.0, fps=30, noise=0, bystander=False, dropouts=False, name="other")
+    (tmp_path / "b" / "other_000000000004_keypoints.json").rename(tmp_path / "other_000000000004_keypoints.json")
+    assert main(["fit-pose", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "frame 4 twice" in err and "dancer_000000000004_keypoints.json" in err and "one clip per folder" in err
+
+
 def test_a_clip_without_the_dancer_is_refused(tmp_path, capsys):
     for f in range(30):
         (tmp_path / f"empty_{f:012d}_keypoints.json").write_text('{"version":1.3,"people":[]}')

@@ -56,3 +56,18 @@ def test_bad_inputs_exit_2(tmp_path, capsys):
     assert main(["play", "motifs/still.yaml", "--robot", "ur:"]) == 2
     assert main(["play", "motifs/still.yaml", "--robot", "ur:127.0.0.64"]) == 2
     assert "nothing listening" in capsys.readouterr().err
+
+
+def test_numbers_that_are_not_numbers_exit_2_before_anything_moves(tmp_path, capsys):
+    rec = tmp_path / "rec.txt"
+    for argv, flag in [(["play", "motifs/still.yaml", "--robot", "sim", "--seconds", "nan"], "--seconds"),
+                       (["teach", "--robot", "sim", "--seconds", "nan", "-o", str(rec)], "--seconds"),
+                       (["teach", "--robot", "sim", "--seconds", "-1", "-o", str(rec)], "--seconds")]:
+        assert main(argv) == 2
+        assert f"{flag} must be a positive number" in capsys.readouterr().err
+    assert not rec.exists()
+    forces = tmp_path / "forces.csv"
+    forces.write_text("t,fx,fy,fz\n0,0,0,0\n0.002,1,1,1\n")
+    for bad in ("nan", "0", "-5"):
+        assert main(["detect-tap", str(forces), "--threshold", bad, "--json"]) == 2
+        assert "--threshold must be a positive number of N" in capsys.readouterr().err

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from breathless_kit import ur5e
+from breathless_kit.errors import UserError
 from breathless_kit.robot import ConnectionLost, ProtectiveStop, RobotTimeout, connect
 from breathless_kit.robot.base import DT
 from breathless_kit.robot.sim import hand_guiding, servo_filter, servo_tau
@@ -138,6 +139,11 @@ def test_force_modes_log_their_damping():
     assert np.abs(q[-1] - q[0]).max() > 1e-3     # the push moved the compliant arm
     robot.tug_of_war(2.0, dampings=(0.2, 0.1, 0.05))
     assert [d for _, d in robot.damping_log[-3:]] == [0.2, 0.1, 0.05]
+    logged, log_lines = list(robot.damping_log), len(robot.log)
+    for seconds, dampings in [(1.0, [1.5]), (1.0, [float("nan")]), (1.0, []), (-1.0, [0.2])]:
+        with pytest.raises(UserError, match="force mode"):
+            robot.tug_of_war(seconds, dampings=dampings)
+    assert robot.damping_log == logged and len(robot.log) == log_lines   # refused before anything
 
 
 def test_wait_for_tap_ignores_bumps_and_finds_the_push():

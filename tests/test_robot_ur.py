@@ -5,6 +5,7 @@ import time
 import numpy as np
 import pytest
 
+from breathless_kit.errors import UserError
 from breathless_kit.robot import ConnectionLost, ProtectiveStop, RobotTimeout, connect
 from breathless_kit.robot.base import DT
 from breathless_kit.robot.emulator.process import start_emulator
@@ -12,8 +13,9 @@ from breathless_kit.robot.teach import prepare_replay, replay, save_recording, l
 
 from robot_support import sway as _sway
 
-# Slow motions: the emulator shares two cores with the tests (and other jobs); a late
-# emulator step sees several commands at once, so keep every command speed well under π rad/s.
+# Slow motions keep these tests' tracking figures steady on two busy cores. A late emulator
+# step that reads several servoJ packages at once no longer sees a false speed (it counts the
+# packages: tests/test_emulator_units.py); test_cli_play_on_the_emulator… plays a motif at its own speed.
 
 
 def sway(duration):
@@ -97,6 +99,10 @@ def test_force_mode_damping_arrives(emu, robot):
     damp = emu.wait_for_event("command", "forceModeSetDamping", count=4, timeout=LOG_WAIT)
     assert [round(e["args"]["damping"], 6) for e in damp[-3:]] == [0.2, 0.1, 0.05]
     assert emu.wait_for_event("command", "forceModeStop", count=2, timeout=LOG_WAIT)
+    n0 = received(emu, "forceModeSetDamping")
+    with pytest.raises(UserError, match="damping 1.5 is outside 0–1"):
+        robot.force_hold(0.5, damping=1.5)
+    assert received(emu, "forceModeSetDamping") == n0 and not emu.status()["in_force_mode"]  # nothing sent
 
 
 def test_teach_clean_replay(emu, robot, tmp_path):
@@ -112,6 +118,11 @@ def test_teach_clean_replay(emu, robot, tmp_path):
     assert t.size > 0.9 * 2.0 / DT                                  # nearly every sample caught
     moved = q[-1] - q_start
     np.testing.assert_allclose(moved, np.array(qd) * 1.0, atol=0.02)  # 1 s of guiding at qd
+    speed = np.diff(q[:, 5]) / np.diff(t)
+    guided = np.flatnonzero(speed > 0.1)
+    middle = speed[guided[0] + 5:guided[-1] - 5]
+    assert middle.size > 300
+    np.testing.assert_allclose(middle, qd[5], rtol=1e-6)  # each q belongs to its own stamp
     rec = save_recording(tmp_path / "rec.txt", t, q)
     t2, q2 = load_recording(rec)
     tc, qc, report = prepare_replay(t2, q2)
@@ -141,8 +152,12 @@ def test_protective_stop_mid_motif_recover_and_resume_without_a_jump(fresh):
     steps = robot.recover()
     assert "dashboard: unlock protective stop" in steps and "dashboard: close safety popup" in steps
     assert any("control script" in s for s in steps)
+    logged = [line for line in robot.log if line.startswith("recover: ")]
+    assert logged[-len(steps):] == [f"recover: {s}" for s in steps]   # every step logged, in order
+    log_before = len(robot.log)
     n0 = received(emu)
     stats = robot.resume(t, q, done)
+    assert any("move_to" in line for line in robot.log[log_before:])  # resumed through a transition
     assert stats.samples_sent == t.size - done
     after = np.array([e["args"]["q"] for e in commands_after(emu, n0, t.size - done)])
     from breathless_kit.safety import get_profile
@@ -214,3 +229,28 @@ def test_emergency_stop_waits_for_a_person(fresh):
     emu.clear()                       # the button is released
     assert robot.recover()[-1] == "ready"
     assert robot.state().safety_mode == 1
+
+
+def test_cli_play_on_the_emulator_writes_measured_stats(tmp_path, capsys):
+    """``breathless play --robot ur:HOST --stats`` through the real client, a library motif at
+    its own speed: no false protective stop, and the stats JSON has exactly its fields."""
+    import json
+
+    from breathless_kit.cli import main
+
+    stats = tmp_path / "stats.json"
+    with start_emulator("127.0.0.53") as emu:
+        n0 = received(emu)
+        assert main(["play", "motifs/waving.yaml", "--robot", f"ur:{emu.host}", "--seconds", "2",
+                     "--stats", str(stats)]) == 0
+        status = emu.status()
+    figures = json.loads(stats.read_text())
+    assert set(figures) == {"samples_sent", "duration_s", "period_ms", "deadline_misses", "max_tracking_error_rad"}
+    assert set(figures["period_ms"]) == {"p50", "p99", "max"}
+    assert figures["samples_sent"] == 1001 and status["received"]["servoJ"] - n0 >= 1001
+    assert 1.9 < figures["duration_s"] < 4.0 and isinstance(figures["deadline_misses"], int)
+    p = figures["period_ms"]
+    assert 1.5 < p["p50"] < 3.0 and p["p50"] <= p["p99"] <= p["max"] and p["max"] != 2.0  # measured, not nominal
+    assert 0 < figures["max_tracking_error_rad"] < 0.05
+    assert status["safety_mode"] == 1
+    assert "1001 samples" in capsys.readouterr().out

@@ -27,6 +27,7 @@ def register(sub):
 
 
 def _cmd_fit_pose(args) -> int:
+    import math
     import sys
 
     from ..errors import UserError
@@ -34,10 +35,12 @@ def _cmd_fit_pose(args) -> int:
 
     if (args.keypoints is None) == (args.video is None):
         raise UserError("give a KEYPOINT_DIR or --video FILE (one of them)")
-    if args.fps is not None and args.fps <= 0:
-        raise UserError(f"--fps must be positive, got {args.fps:g}")
-    if args.threshold is not None and args.threshold < 0:
-        raise UserError(f"--threshold must be 0 or more, got {args.threshold:g}")
+    if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
+        raise UserError(f"--fps must be a positive number, got {args.fps:g}")
+    if args.threshold is not None and not (math.isfinite(args.threshold) and args.threshold >= 0):
+        raise UserError(f"--threshold must be a number, 0 or more, got {args.threshold:g}")
+    if args.cutoff is not None and not math.isfinite(args.cutoff):
+        raise UserError(f"--cutoff must be a number of Hz, got {args.cutoff:g}")
     for flag, path, endings in (("--angles", args.angles, (".csv",)), ("--track", args.track, (".csv", ".npy")),
                                 ("-o", args.output, (".yaml", ".yml"))):
         if path and not path.lower().endswith(endings):

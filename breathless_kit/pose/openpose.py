@@ -38,7 +38,11 @@ def keypoint_files(folder) -> list[tuple[int, Path]]:
     if not files:
         raise UserError(f"{folder}: no <name>_<frame:012d>_keypoints.json files; run OpenPose with "
                         f"--write_json {folder} (or give a video with --video)")
-    return sorted(files)
+    files.sort()
+    for (n, a), (m, b) in zip(files, files[1:]):
+        if n == m:
+            raise UserError(f"{folder}: frame {n} twice ({a.name}, {b.name}); keep one clip per folder")
+    return files
 
 
 def _triples(values, path, field, person, count) -> tuple[np.ndarray, np.ndarray]:

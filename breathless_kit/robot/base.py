@@ -176,6 +176,27 @@ def stop_requested(stop) -> bool:
     return bool(stop())
 
 
+def check_force_section(seconds: float, dampings) -> list[float]:
+    """The dampings of a force-mode section as floats; :class:`UserError` before anything is sent
+    when ``seconds`` is negative or not a number, or a damping is outside 0–1 (the controller's range)."""
+    import math
+
+    try:
+        ok = math.isfinite(float(seconds)) and float(seconds) >= 0
+        values = [float(d) for d in dampings]
+    except (TypeError, ValueError):
+        raise UserError(f"force mode: seconds and dampings must be numbers, got {seconds!r}, {dampings!r}") from None
+    if not ok:
+        raise UserError(f"force mode: seconds must be a number, 0 or more, got {seconds!r}")
+    if not values:
+        raise UserError("force mode: give at least one damping (0–1, the performance used 0.2)")
+    for d in values:
+        if not (math.isfinite(d) and 0.0 <= d <= 1.0):
+            raise UserError(f"force mode: damping {d:g} is outside 0–1 (0 = free, 1 = rigid; the performance "
+                            "used 0.2)")
+    return values
+
+
 def check_trajectory(t, q) -> tuple[np.ndarray, np.ndarray]:
     """Validate a ``(t, q)`` stream: shapes, finite values, uniform period dt."""
     t = np.asarray(t, dtype=float).reshape(-1)

@@ -47,6 +47,14 @@ def _governed(robot, fn, *args, **kw):
         raise UserError(f"{robot.name}: stopped by the safety governor: {e}") from None
 
 
+def _positive(flag: str, value: float, unit: str = "s"):
+    """A flag's number must be finite and above zero (NaN and inf would run nothing or forever)."""
+    import math
+
+    if not (math.isfinite(value) and value > 0):
+        raise UserError(f"{flag} must be a positive number of {unit}, got {value:g}")
+
+
 def _robot_args(p):
     p.add_argument("--robot", default="sim", help="sim (default) or ur:HOST")
     p.add_argument("--profile", default="stage", help="safety profile: stage (default) or ur5e")
@@ -77,8 +85,7 @@ def _cmd_play(args) -> int:
     parse_robot(args.robot)
     t, q, motif, recording = _load(args.source)
     if args.seconds is not None:
-        if args.seconds <= 0:
-            raise UserError(f"--seconds must be positive, got {args.seconds:g}")
+        _positive("--seconds", args.seconds)
         keep = t <= t[0] + args.seconds + 1e-9
         t, q = t[keep], q[keep]
     if recording or (t.size > 1 and np.ptp(np.diff(t)) > 1e-6):
@@ -105,6 +112,7 @@ def _cmd_detect_tap(args) -> int:
 
     if args.window < 1:
         raise UserError(f"--window must be at least 1 sample, got {args.window}")
+    _positive("--threshold", args.threshold, "N")
     t, f = load_forces(args.forces)
     i = detect_tap(f, args.window, args.threshold)
     result = {"index": i, "t": None if i is None else float(t[i])}
@@ -123,6 +131,7 @@ def _cmd_teach(args) -> int:
 
     if Path(args.output).suffix.lower() != ".txt":
         raise UserError(f"-o {args.output}: recordings are saved as .txt (t and six joints per line)")
+    _positive("--seconds", args.seconds)
     with connect(args.robot, profile=args.profile) as robot:
         if robot.name == "sim":
             from .sim import hand_guiding

@@ -29,7 +29,7 @@ import numpy as np
 from .. import ur5e
 from .base import (DT, ROBOT_MODE_RUNNING, SAFETY_MODE_EMERGENCY_STOP, SAFETY_MODE_NORMAL,
                    SAFETY_MODE_PROTECTIVE_STOP, ConnectionLost, EmergencyStop, ProtectiveStop, Robot, RobotState,
-                   RobotTimeout, StreamStats, TapEvent, stop_requested, wall_sleep_until)
+                   RobotTimeout, StreamStats, TapEvent, check_force_section, stop_requested, wall_sleep_until)
 from .tap import TapDetector, bump_profile, push_profile
 
 FAULT_KINDS = ("protective_stop", "emergency_stop", "disconnect", "timeout")
@@ -40,8 +40,10 @@ COMPLIANCE = np.array([[0, 4, 0], [0, 0, -4], [3, 0, 0], [0, 0, 0], [0, 0, 0], [
 
 
 def servo_tau(lookahead: float, gain: float) -> float:
-    """Time constant (s) of the servoJ error pull (as the emulator: lookahead · 300 / gain)."""
-    return float(np.clip(lookahead * 300.0 / gain, 0.004, 0.5))
+    """Time constant (s) of the servoJ error pull: the emulator's own law (lookahead · 300 / gain)."""
+    from .emulator.motion import servo_time_constant
+
+    return servo_time_constant(lookahead, gain)
 
 
 def servo_filter(q_cmd: np.ndarray, q0: np.ndarray, cmd0: np.ndarray, tau: float, dt: float = DT) -> np.ndarray:
@@ -353,6 +355,7 @@ class SimRobot(Robot):
         return DT * np.arange(len(q)), q
 
     def _force_section(self, seconds: float, dampings) -> tuple[np.ndarray, np.ndarray]:
+        dampings = check_force_section(seconds, dampings)
         self._check_link()
         self.ft_zero = self.bias.copy()  # as on the arm: zero the sensor before force mode
         self.note("zero force sensor")

@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from .base import (DT, ConnectionLost, EmergencyStop, ProtectiveStop, Robot, RobotFault, RobotState,
-                   RobotTimeout, StreamStats, TapEvent, period_stats, stop_requested)
+                   RobotTimeout, StreamStats, TapEvent, check_force_section, period_stats, stop_requested)
 from .probe import probe
 from .tap import TapDetector
 
@@ -325,7 +325,8 @@ class URRobot(Robot):
         """Read every fresh controller sample for ``seconds``: (times (M,) s, q (M, 6) rad, f (M, 6)).
 
         Polls the receive interface about every 0.4 ms (faster than the 2 ms the controller
-        sends at) so no sample is missed, and keeps each controller timestamp once.
+        sends at) so no sample is missed, and keeps each controller timestamp once, with the
+        joints and force of that same package (the timestamp is read again after them).
         ``each(stamp)`` runs once per fresh sample; ``until(stamp, force)`` True ends early.
         """
         r = self.r
@@ -335,10 +336,16 @@ class URRobot(Robot):
         while time.perf_counter() < end:
             stamp = self._fresh()
             if stamp != last:
+                q, f = r.getActualQ(), r.getActualTCPForce()
+                for _ in range(3):  # a package landed between the getters: take the newer one whole
+                    again = r.getTimestamp()
+                    if again == stamp:
+                        break
+                    stamp, q, f = again, r.getActualQ(), r.getActualTCPForce()
                 last = stamp
                 ts.append(stamp)
-                qs.append(r.getActualQ())
-                fs.append(r.getActualTCPForce())
+                qs.append(q)
+                fs.append(f)
                 if each is not None:
                     each(stamp)
                 if until is not None and until(stamp, fs[-1]):
@@ -357,9 +364,10 @@ class URRobot(Robot):
             self._call("endTeachMode", self.c.endTeachMode)
             self._gov = self._hist = None
             self.note("end teach mode")
-        return ts - ts[0], q
+        return (ts - ts[0] if ts.size else ts), q
 
     def _force_section(self, seconds: float, dampings):
+        dampings = check_force_section(seconds, dampings)
         self._check()
         c = self.c
         frame = [0.0] * 6
@@ -379,7 +387,7 @@ class URRobot(Robot):
         self.note("force mode stop")
         ts = np.concatenate([p[0] for p in parts])
         q = np.vstack([p[1] for p in parts])
-        return ts - ts[0], q
+        return (ts - ts[0] if ts.size else ts), q
 
     def force_hold(self, seconds: float, damping: float = 0.2):
         """Damped force mode (compliant in x, y, z) for ``seconds``; returns (t, q) recorded."""

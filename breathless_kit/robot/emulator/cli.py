@@ -24,8 +24,18 @@ def run(host: str = "127.0.0.1", log=None, side_port=None, ready=None) -> int:
     """Serve until SIGTERM/SIGINT; ``ready()`` is called once every port listens."""
     from .server import SIDE_PORT, Emulator
 
-    if not host.startswith("127."):
+    import ipaddress
+
+    try:
+        loopback = ipaddress.IPv4Address(host).is_loopback
+    except ValueError:
+        loopback = False
+    if not loopback:
         raise UserError(f"--host {host}: the emulator listens on loopback addresses only (127.0.0.X)")
+    if side_port is not None and not (1024 <= side_port <= 65535 and side_port not in (29999, 30001, 30002,
+                                                                                      30003, 30004)):
+        raise UserError(f"--side-port {side_port}: give a free port from 1024 to 65535 other than the "
+                        "controller's (29999, 30001–30004)")
     try:
         emulator = Emulator(host, log, side_port or SIDE_PORT)
     except OSError as e:

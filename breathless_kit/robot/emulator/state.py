@@ -132,6 +132,7 @@ class Controller:
         self.runtime_state = PLAYING
         self.executing = False
         self.blocking = False
+        self.servo_packages = 0  # packages sent to a stopped program are no targets of this one
         self._signal_async(-1)
         self._write_int(0, 1)
 
