@@ -197,8 +197,13 @@ def test_resume_after_killed_process_at_random_points(tmp_path):
         start = next((e for e in log if e["event"] == "runner_start" and e["t_wall"] > crash["t_wall"]), None)
         if start is not None:                                # (none when it died closing the finished show)
             assert start["cue"] == crash["cue"] and start["position"] == pytest.approx(crash["position"]), why
+    ends = [e["cue"] for e in log if e["event"] == "cue_end"]
+    assert ends == list(range(7)), why                       # every cue completed once, in order: none skipped
     starts = [e["cue"] for e in log if e["event"] == "cue_start"]
-    assert starts == sorted(starts) and set(starts) == set(range(7)), why   # no cue skipped, none replayed
+    assert starts == sorted(set(starts)), why                # none started twice (replayed)
+    # a cue_start is missing only where a runner died as it began that cue, and the next resumed it
+    resumed = {e["cue"] for e in log if e["event"] == "runner_start"}
+    assert set(range(7)) - set(starts) <= resumed, why
 
 
 def test_crash_jump_compares_with_the_dead_runners_arm(short, tmp_path):

@@ -11,7 +11,8 @@ The steps, each logged (``robot.log``) and returned:
    moment after the stop), then ``close safety popup``;
 4. the control script: re-upload it (``reuploadScript``) on a live control interface,
    or open a fresh control interface, whose constructor uploads it;
-5. ``servoStop`` (the next servoJ starts from where the arm is, not from a stale target),
+5. wait until the client sees the program running, ``servoStop`` (the next servoJ
+   starts from where the arm is, not from a stale target),
    check the state, reset the governor. Resuming goes through ``robot.move_to`` (a safe
    transition from wherever the arm stopped).
 """
@@ -127,7 +128,17 @@ def recover_ur(robot, timeout: float = 6.0) -> list[str]:
     if robot.c is None:
         robot._open_control()
         step("fresh RTDE control interface (control script uploaded)")
-    robot.c.servoStop(4.0)       # leave servo mode: the next stream starts from the arm, not an old target
+    # "ready" means ready to stream: the client refuses commands until its own data say
+    # the uploaded program runs, which can lag the upload on a loaded machine
+    settle = time.monotonic() + 3.0
+    while not robot.c.isProgramRunning():
+        if time.monotonic() > settle:
+            raise RobotTimeout(f"{robot.host}: the control script does not start after the upload; "
+                               "check the pendant (remote control, program state), then recover() again")
+        time.sleep(0.01)
+    step("control script running")
+    if not robot.c.servoStop(4.0):  # leave servo mode: the next stream starts from the arm, not an old target
+        robot._diagnose("servoStop")
     step("servoStop")
     robot._gov = robot._hist = None
     robot._check()
