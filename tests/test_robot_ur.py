@@ -172,7 +172,13 @@ def test_dropped_link_and_stalled_stream_are_recovered(fresh):
     emu, robot = fresh
     t, q = sway(3.0).sample(500)
     robot.move_to_start(t, q)
-    later(0.5, emu.inject, "drop")
+    # The link drops between motions (refused for 1 s). A drop in the middle of a servoJ
+    # call can abort the process inside ur_rtde 1.6.5 itself (seen once in CI: SIGABRT in
+    # servoJ); the show survives that by its crash-resume, a test run would not.
+    emu.inject("drop", seconds=1.0)
+    end = time.monotonic() + 2.0
+    while robot.r.isConnected() and robot.c.isConnected() and time.monotonic() < end:
+        time.sleep(0.01)
     with pytest.raises(ConnectionLost):
         robot.play(t, q)
     steps = robot.recover()

@@ -17,11 +17,18 @@ def register(sub):
     p.add_argument("--log", help="append decoded commands and events to EVENTS.jsonl")
     p.add_argument("--side-port", type=int, default=None,
                    help="port of the fault-injection side channel on HOST (default 30999)")
+    p.add_argument("--exit-with-parent", action="store_true",
+                   help="end when the process that started this one ends (tests, notebooks)")
     p.set_defaults(func=_cmd_emulator)
 
 
-def run(host: str = "127.0.0.1", log=None, side_port=None, ready=None) -> int:
-    """Serve until SIGTERM/SIGINT; ``ready()`` is called once every port listens."""
+def run(host: str = "127.0.0.1", log=None, side_port=None, ready=None, exit_with_parent: bool = False) -> int:
+    """Serve until SIGTERM/SIGINT; ``ready()`` is called once every port listens.
+
+    ``exit_with_parent``: also end when the parent process dies (a killed test run or
+    kernel must not leave an emulator holding its address)."""
+    import os
+
     from .server import SIDE_PORT, Emulator
 
     import ipaddress
@@ -48,11 +55,13 @@ def run(host: str = "127.0.0.1", log=None, side_port=None, ready=None) -> int:
                         "may use this address: pick another 127.0.0.X") from None
     done = threading.Event()
     previous = {s: signal.signal(s, lambda *_: done.set()) for s in (signal.SIGTERM, signal.SIGINT)}
+    parent = os.getppid()
     if ready:
         ready()
     try:
         while not done.wait(0.5):
-            pass
+            if exit_with_parent and os.getppid() != parent:
+                break
     finally:
         emulator.shutdown()
         for s, handler in previous.items():
@@ -65,4 +74,4 @@ def _cmd_emulator(args) -> int:
         print(f"emulator on {args.host}: RTDE 30004, dashboard 29999, scripts 30001-30003 "
               "(SIGTERM or Ctrl-C ends)", flush=True)
 
-    return run(args.host, args.log, args.side_port, ready=ready)
+    return run(args.host, args.log, args.side_port, ready=ready, exit_with_parent=args.exit_with_parent)

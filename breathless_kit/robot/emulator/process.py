@@ -147,7 +147,7 @@ def spawn_emulator(host: str = "127.0.0.1", log=None, side_port: int = SIDE_PORT
         raise UserError(f"{host}:{RTDE_PORT} already answers (another emulator or controller): "
                         "pick another 127.0.0.X")
     cmd = [sys.executable, "-m", "breathless_kit.robot.emulator", "--host", host, "--log", str(log),
-           "--side-port", str(side_port)]
+           "--side-port", str(side_port), "--exit-with-parent"]
     errors = tempfile.TemporaryFile()  # a file, not a pipe: a long run must never block on it
     process = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=errors)
     handle = EmulatorHandle(host, log, process, side_port)
