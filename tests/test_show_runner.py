@@ -198,7 +198,11 @@ def test_resume_after_killed_process_at_random_points(tmp_path):
         if start is not None:                                # (none when it died closing the finished show)
             assert start["cue"] == crash["cue"] and start["position"] == pytest.approx(crash["position"]), why
     ends = [e["cue"] for e in log if e["event"] == "cue_end"]
-    assert ends == list(range(7)), why                       # every cue completed once, in order: none skipped
+    assert ends == sorted(ends) and set(ends) == set(range(7)), why   # every cue completed, in order: none skipped
+    # the log is written at least once: a runner killed between logging a cue's end and saving
+    # that it moved on logs that end again when its successor finishes the cue's last second
+    twice = {c for c in ends if ends.count(c) > 1}
+    assert twice <= {e["cue"] for e in crashes}, why
     starts = [e["cue"] for e in log if e["event"] == "cue_start"]
     assert starts == sorted(set(starts)), why                # none started twice (replayed)
     # a cue_start is missing only where a runner died as it began that cue, and the next resumed it
