@@ -293,8 +293,10 @@ class Runner(CuePlayer):
                 self.interrupt.clear()
             raise _Command(name, arg)
 
-    def _wait_for_go(self) -> bool:
-        """Block until GO (True) or stop (False); other commands are applied while waiting."""
+    def _wait_for_go(self, leave_on_jump: bool = False):
+        """Block until GO (True) or stop (False); other commands are applied while waiting.
+
+        Skip and goto move the show and wait on, or, with ``leave_on_jump``, return None."""
         while True:
             name, arg = self.commands.get()
             self.interrupt.clear()
@@ -305,6 +307,9 @@ class Runner(CuePlayer):
                 return False
             if name in ("skip", "goto"):
                 self._jump(name, arg)
+                if leave_on_jump:
+                    return None
+            # hold: the arm is already holding still; wait on
 
     def _jump(self, name, arg):
         n = len(self.show.plans)
@@ -450,20 +455,11 @@ class Runner(CuePlayer):
         if plan.cue.open_ended and not self.auto:
             self._set(phase="waiting")
             self.log.write("waiting_for_go", cue=plan.cue.index)
-            while True:
-                name, arg = self.commands.get()
-                self.interrupt.clear()
-                self.log.write("command", command=name, arg=arg, cue=self.state.cue)
-                if name == "go":
-                    return True
-                if name == "stop":
-                    self.stopped = True
-                    self._finish("stopped")
-                    return False
-                if name in ("skip", "goto"):
-                    self._jump(name, arg)
-                    return False
-                # hold: the arm is already holding still; wait on
+            go = self._wait_for_go(leave_on_jump=True)
+            if go is False:
+                self.stopped = True
+                self._finish("stopped")
+            return bool(go)      # a skip or goto left the cue (False): the show is already there
         return True
 
 
