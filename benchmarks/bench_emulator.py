@@ -27,11 +27,13 @@ def _periods(loop, n):
         loop.step(i)
         loop.waitPeriod(start)
         stamps[i] = time.perf_counter()
-    return np.diff(stamps) * 1000.0
+    return np.diff(stamps)
 
 
-def _figures(ms):
-    return {"p50": float(np.percentile(ms, 50)), "p99": float(np.percentile(ms, 99)), "max": float(ms.max())}
+def _figures(periods_s):
+    from breathless_kit.robot.base import period_stats
+
+    return period_stats(periods_s)[0]
 
 
 class _Bare:

@@ -172,7 +172,10 @@ def readout(motif: Motif, t: np.ndarray, limits: Limits) -> list[ReadoutRow]:
     """Peak |velocity| and |acceleration| per joint against the limits (closed-form derivatives)."""
     qd = np.abs(motif.derivative(t, 1)).max(axis=0)
     qdd = np.abs(motif.derivative(t, 2)).max(axis=0)
-    bv, ba = peak_bounds(motif, 1), peak_bounds(motif, 2)
+    from .safety.readout import peak_bounds as safety_peak_bounds
+
+    bounds = safety_peak_bounds(motif)       # all three quantities in one pass
+    bv, ba = bounds["velocity"], bounds["acceleration"]
     rows = []
     for i, j in enumerate(JOINT_NAMES):
         ratio = max(bv[i] / limits.velocity[i], ba[i] / limits.acceleration[i])

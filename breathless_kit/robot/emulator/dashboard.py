@@ -14,70 +14,57 @@ SERIAL_NUMBER = "20235500001"
 PROGRAM_FILE = "rtde_control.urp"
 
 
+# Requests answered with a fixed line (and, where named, a Controller method called first).
+FIXED = {
+    "polyscopeversion": (POLYSCOPE_VERSION, None),
+    "version": ("5.15.0.0", None),
+    "get serial number": (SERIAL_NUMBER, None),
+    "get robot model": ("UR5", None),
+    "power on": ("Powering on", "power_on"),
+    "power off": ("Powering off", "power_off"),
+    "brake release": ("Brake releasing", "brake_release"),
+    "unlock protective stop": ("Protective stop releasing", "unlock_protective_stop"),
+    "close safety popup": ("closing safety popup", None),
+    "close popup": ("closing popup", None),
+    "restart safety": ("Restarting safety", "clear"),
+    "stop": ("Stopped", "stop_program"),
+    "pause": ("Pausing program", None),
+    "get loaded program": (f"Loaded program: {PROGRAM_FILE}", None),
+    "isprogramsaved": (f"true {PROGRAM_FILE}", None),
+}
+CLOSING = {"quit": "Disconnected", "exit": "Disconnected", "shutdown": "Shutting down"}
+PREFIXED = {"popup ": "showing popup", "addtolog ": "Added log message"}
+
+
 def reply(controller: st.Controller, line: str) -> tuple[str, bool]:
     """Answer one dashboard request. Returns (reply line, keep the connection open)."""
     req = line.strip()
     low = req.lower()
     c = controller
-    if low == "polyscopeversion":
-        return POLYSCOPE_VERSION, True
-    if low == "version":
-        return "5.15.0.0", True
-    if low == "get serial number":
-        return SERIAL_NUMBER, True
-    if low == "get robot model":
-        return "UR5", True
+    if low in FIXED:
+        text, action = FIXED[low]
+        if action:
+            getattr(c, action)()
+        return text, True
+    if low in CLOSING:
+        return CLOSING[low], False
+    for prefix, text in PREFIXED.items():
+        if low.startswith(prefix):
+            return text, True
+    running = c.runtime_state == st.PLAYING
     if low == "is in remote control":
         return ("true" if c.remote_control else "false"), True
-    if low == "power on":
-        c.power_on()
-        return "Powering on", True
-    if low == "power off":
-        c.power_off()
-        return "Powering off", True
-    if low == "brake release":
-        c.brake_release()
-        return "Brake releasing", True
-    if low == "unlock protective stop":
-        c.unlock_protective_stop()
-        return "Protective stop releasing", True
-    if low == "close safety popup":
-        return "closing safety popup", True
-    if low == "close popup":
-        return "closing popup", True
-    if low.startswith("popup "):
-        return "showing popup", True
-    if low == "restart safety":
-        c.clear()
-        return "Restarting safety", True
     if low == "play":
         return ("Starting program" if c.play() else "Failed to execute: play"), True
-    if low == "stop":
-        c.stop_program()
-        return "Stopped", True
-    if low == "pause":
-        return "Pausing program", True
     if low.startswith("load "):
         return f"Loading program: {req[5:].strip()}", True
-    if low == "get loaded program":
-        return f"Loaded program: {PROGRAM_FILE}", True
     if low == "programstate":
-        running = c.runtime_state == st.PLAYING
         return f"{'PLAYING' if running else 'STOPPED'} {PROGRAM_FILE}", True
     if low == "running":
-        return f"Program running: {'true' if c.runtime_state == st.PLAYING else 'false'}", True
-    if low == "isprogramsaved":
-        return f"true {PROGRAM_FILE}", True
+        return f"Program running: {'true' if running else 'false'}", True
     if low == "robotmode":
         return f"Robotmode: {st.ROBOT_MODE_NAMES.get(c.robot_mode, 'RUNNING')}", True
-    if low == "safetystatus":
-        return f"Safetystatus: {st.SAFETY_NAMES.get(c.safety_mode, 'NORMAL')}", True
-    if low == "safetymode":
-        return f"Safetymode: {st.SAFETY_NAMES.get(c.safety_mode, 'NORMAL')}", True
-    if low.startswith("addtolog "):
-        return "Added log message", True
-    if low in ("quit", "exit"):
-        return "Disconnected", False
-    if low == "shutdown":
-        return "Shutting down", False
+    if low in ("safetystatus", "safetymode"):
+        label = "Safetystatus" if low == "safetystatus" else "Safetymode"
+        return f"{label}: {st.SAFETY_NAMES.get(c.safety_mode, 'NORMAL')}", True
     return f"could not understand: '{req}'", True
