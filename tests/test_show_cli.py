@@ -1,8 +1,10 @@
 """The show's commands: the operator console from standard input, rehearse, notebook, lint_sheet."""
 import json
 import os
+import re
 import subprocess
 import sys
+import urllib.request
 from pathlib import Path
 
 import nbformat
@@ -124,15 +126,21 @@ def test_live_show_widget_callback(tmp_path, monkeypatch):
     try:
         assert show.summary()["cues"] == 7
         assert show.press("skip", 2)["current"]["label"] == "Teach me"     # idle: skip moves the cursor
-        show.press("go")                                                   # plays cue 3 in the background
-        show._thread.join(60)
+        assert show.press("go")["said"] == "GO: cue 3"                     # plays cue 3 in the background
+        assert show.wait_idle(60)
         s = show.status()
         assert s["current"]["label"] == "Morning coffee" and s["next"]["label"] == "Coffee break"
-        assert show.cue(4)["current"]["label"] == "Coffee break"
-        box = show.widget()
-        assert [b.description for b in box.children[0].children] == ["GO", "HOLD", "SKIP", "STOP"]
+        assert s["phase"] == "ready" and s["lines"]["3"] == "cue 3 Teach me · done"
+        line = show.cue(4)                                                 # under CI: waits for the cue
+        assert show.status()["current"]["label"] == "Coffee break"
+        assert repr(line).startswith("cue 4 Morning coffee · done") and "line?cue=4&token=" in line.url
+        assert show.widget().url.split("?")[0].endswith(f"{show.server.port}/control")
+        page = urllib.request.urlopen(show.server.browser_url("control", via="loopback")).read().decode()
+        assert re.findall(r'<button id="(\w+)"', page) == ["go", "hold", "skip", "back", "stop"]
         with pytest.raises(ValueError):
             show.press("dance")
+        with pytest.raises(ValueError, match="cues 1–7"):
+            show.cue(8)
     finally:
         show.close()
 

@@ -1,7 +1,9 @@
 """Music cues: each cue's audio starts with the cue (pygame's mixer).
 
 In CI the mixer runs on SDL's dummy driver (``SDL_AUDIODRIVER=dummy``), so nothing
-needs a sound card. :meth:`Player.start` returns the measured offset between the cue's
+needs a sound card. On a machine without one (:func:`has_sound_card`) the mixer runs on
+the dummy driver too, instead of letting ALSA print its "cannot find card" lines, and
+:func:`sound_note` says once, plainly, that music cues are logged but not heard. :meth:`Player.start` returns the measured offset between the cue's
 start and the moment the mixer reports the song playing; the runner logs it.
 :func:`synth_song` writes the sample show's songs (nothing is downloaded).
 """
@@ -9,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 import time
 import wave
 from pathlib import Path
@@ -16,6 +19,46 @@ from pathlib import Path
 import numpy as np
 
 SAMPLE_RATE = 22050
+_NOTED = []
+
+
+def has_sound_card() -> bool:
+    """Can this machine play sound? On Linux: an ALSA card, or a PulseAudio/PipeWire server; elsewhere: yes."""
+    if not sys.platform.startswith("linux"):
+        return True
+    if os.environ.get("PULSE_SERVER"):
+        return True
+    runtime = os.environ.get("XDG_RUNTIME_DIR", "")
+    if runtime and any(Path(runtime, name).exists() for name in ("pulse/native", "pipewire-0")):
+        return True
+    try:
+        cards = Path("/proc/asound/cards").read_text()
+    except OSError:
+        return False
+    return bool(cards.strip()) and "no soundcards" not in cards
+
+
+def sound_note(enabled: bool = True) -> str | None:
+    """The one line to say (once per process) when music cues will not be heard; None otherwise.
+
+    Without a sound card it also points SDL at its dummy driver (unless ``SDL_AUDIODRIVER``
+    is set), so the mixer still runs and is timed, silently, with no ALSA noise."""
+    why = _silent_driver() if enabled else None
+    if why is None or _NOTED:
+        return None
+    _NOTED.append(why)
+    return f"music: {why}: music cues are logged (and timed) but not heard"
+
+
+def _silent_driver() -> str | None:
+    """Why the mixer plays silently (and SDL on its dummy driver), or None when it is heard."""
+    driver = os.environ.get("SDL_AUDIODRIVER", "")
+    if driver == "dummy":
+        return "SDL_AUDIODRIVER=dummy"
+    if driver or has_sound_card():
+        return None
+    os.environ["SDL_AUDIODRIVER"] = "dummy"
+    return "no sound card on this machine"
 
 
 def synth_song(path, seconds: float = 2.0, seed="song", rate: int = 8000) -> Path:
@@ -59,6 +102,7 @@ class Player:
             import pygame
         except ImportError:  # pragma: no cover - pygame is in environment.txt
             raise RuntimeError("music cues need pygame: pip install 'pygame>=2.5,<3'") from None
+        _silent_driver()          # no card: SDL's dummy driver, not ALSA's complaints
         if not pygame.mixer.get_init():
             pygame.mixer.init(frequency=SAMPLE_RATE)
         self._ready = True

@@ -1,30 +1,58 @@
-"""The live-show notebook's API: one object, one call per cue, and a runner widget.
+"""The live-show notebook's API: one object, one call per cue, and a runner panel.
 
 ::
 
     show = open_show("../media/show/short", robot="sim")   # robot="ur:192.168.1.10" on stage
     show.summary()
-    show.widget()        # GO, hold, skip, current and next cue, countdown
-    show.cue(1)          # one cell per cue: plays it (cues numbered from 1, like the display)
+    show.widget()        # GO, HOLD, SKIP, STOP; current and next cue, countdown
+    show.cue(1)          # one cell per cue: starts it and returns at once (cues numbered from 1)
 
-The widget's logic is :meth:`LiveShow.press` (a pure callback the tests call); the
-binder :meth:`LiveShow.widget` only wires buttons to it and returns at once in CI.
+Every control answers whatever the kernel is doing:
+
+- the runner plays in a background thread (the arm's stream and its governor below it),
+  so a cue cell starts its cue and returns at once with a live line (cue, phase,
+  countdown); a cell for another cue while one plays queues it and says so;
+- the panel's buttons do not travel over the kernel's shell channel (a widget's
+  messages queue behind a busy cell): they are a page served by a small control
+  server of the show's own (a thread, 127.0.0.1, a per-show token), shown in an
+  iframe, that the browser reaches directly — or, when jupyter-server-proxy is
+  installed, through the Jupyter server at ``<base>/proxy/PORT/`` (so a remote browser
+  works too); the dancer's display is the same server's ``/``;
+- interrupting the kernel (Jupyter's stop button) during a cue stops the show: the arm
+  comes to rest on the jerk-limited ramp and the panel, the cue lines and the dancer
+  display say "stopped".
+
+Under CI (nbmake) a cue cell waits for its cue to end, so running the notebook plays the
+show. :meth:`LiveShow.press` is the panel's callback (a plain function the tests call).
 """
 from __future__ import annotations
 
+import collections
+import signal
 import threading
+import time
 from pathlib import Path
 
 from ..ci import running_in_ci
 
+ACTIONS = ("go", "hold", "skip", "back", "goto", "stop")
+RESTING = ("done", "stopped")
+
 
 class LiveShow:
-    """A compiled show, a robot and a runner, driven cue by cue."""
+    """A compiled show, a robot and a runner, driven cue by cue.
+
+    ``display`` is the control server's port (0 or None: any free one); ``osc_in``
+    (``[HOST:]PORT``) and ``osc_allow`` start the OSC control (see :mod:`.osc`);
+    ``wait`` makes cue cells wait for their cue (default: under CI only); ``realtime``
+    paces the simulated robot to the wall clock (default: not under CI); ``via`` is how
+    the browser reaches the panel: ``"auto"``, ``"loopback"`` or ``"proxy"``.
+    """
 
     def __init__(self, sheet, robot="sim", state=None, log=None, display=None, osc=None, profile="stage",
-                 audio=True):
+                 audio=True, osc_in=None, osc_allow=(), wait=None, realtime=None, via="auto"):
         from ..robot import connect, parse_robot
-        from .audio import Player
+        from .audio import Player, sound_note
         from .compile import compile_show
         from .display import CueDisplay
         from .lighting import Lighting
@@ -45,14 +73,35 @@ class LiveShow:
             state = folder / "state.json"
         state = Path(state)
         state.parent.mkdir(parents=True, exist_ok=True)
-        options = {"realtime": not running_in_ci()} if kind == "sim" else {}
+        realtime = (not running_in_ci()) if realtime is None else bool(realtime)
+        options = {"realtime": realtime} if kind == "sim" else {}
         self.runner = Runner(self.show, lambda: connect(robot, profile=profile, **options), state,
                              log or state.with_name("show.jsonl"), auto=True,
                              dancer=SimDancer() if kind == "sim" else None, audio=Player(enabled=audio),
                              lighting=Lighting(osc), profile=profile, durable=kind != "sim")
-        self.display = CueDisplay(self.runner.status, port=display).start() if display is not None else None
-        self._thread = None
+        self.wait = running_in_ci() if wait is None else bool(wait)
+        self._lock = threading.RLock()
+        self._jobs: collections.deque = collections.deque()   # cue indices asked for, not yet started
+        self._wake = threading.Condition(self._lock)
+        self._playing = None         # the cue index the worker is playing
+        self._cursor = _saved_cue(self.runner)   # the cue GO plays when nothing plays (SKIP moves it)
+        self._said = {}              # cue number → what happened to the cell's request
+        self._error = None
         self._closed = False
+        self._worker = threading.Thread(target=self._work, name="live-show-runner", daemon=True)
+        self._worker.start()
+        self.server = CueDisplay(self.status, port=display or 0, command=self.press).start()
+        self.display = self.server   # the dancer's page is this server's "/"
+        self.via = via
+        self.osc = None
+        if osc_in:
+            from .osc import OscControl
+
+            self.osc = OscControl(self.press, self.status, osc_in, allow=osc_allow).start()
+        self._hooked = _hook_interrupt(self)
+        note = sound_note(audio)
+        if note:
+            print(note)
 
     # -- cells ----------------------------------------------------------------------
     def summary(self) -> dict:
@@ -61,76 +110,187 @@ class LiveShow:
         out["warnings"] = [f.hint for f in self.show.findings if f.severity == "warning"]
         return out
 
-    def cue(self, number: int) -> dict:
-        """Play cue ``number`` (from 1) and return the status after it."""
-        if not 1 <= number <= len(self.show.plans):
+    def cue(self, number: int) -> "Frame":
+        """Start cue ``number`` (from 1) — or queue it behind the one playing — and return its live line.
+
+        Under CI (or ``wait=True``) it waits for the cue to end."""
+        if not isinstance(number, int) or not 1 <= number <= len(self.show.plans):
             raise ValueError(f"cue {number}: this show has cues 1–{len(self.show.plans)}")
-        self.runner.play_cue(number - 1)
-        return self.status()
+        self._request(number - 1)
+        if self.wait:
+            try:
+                self.wait_idle()
+            except KeyboardInterrupt:      # Jupyter's stop button while the cell waits
+                self.interrupted()
+                raise
+        return Frame(self.server.browser_url("line", via=self.via, cue=number), height=46,
+                     text=lambda: self.status()["lines"].get(str(number), ""))
 
     def status(self) -> dict:
-        return self.runner.status()
+        """The runner's status, told as it is: ``phase`` "ready" when nothing plays, ``playing``,
+        ``queued`` (cue numbers), ``lines`` (cue number → that cell's line), ``error``, ``arm_speed``."""
+        s = dict(self.runner.status())
+        with self._lock:
+            playing, queued, said, error = self._playing, [k + 1 for k in self._jobs], dict(self._said), self._error
+            cursor = self._cursor
+        if playing is None and s["phase"] not in RESTING + ("fault",):
+            s["phase"] = "ready"
+        if playing is None and cursor != s["cue"] and cursor < len(self.show.plans):
+            s.update(_cursor_view(self.runner, cursor))
+        s["playing"] = None if playing is None else playing + 1
+        s["queued"] = queued
+        s["error"] = error
+        s["arm_speed"] = self._arm_speed()
+        s["lines"] = {str(n): cue_line(n, self.show.plans[n - 1].cue.label, s, what) for n, what in said.items()}
+        return s
 
-    # -- the runner widget ------------------------------------------------------------
+    def _arm_speed(self):
+        """The arm's measured fastest joint speed (rad/s), or None when the robot does not answer."""
+        robot = self.runner.robot
+        try:
+            return round(float(abs(robot.state().qd).max()), 4) if robot is not None else 0.0
+        except Exception:  # noqa: BLE001 - a robot that is faulted or reconnecting
+            return None
+
+    # -- the worker -------------------------------------------------------------------
+    def _request(self, index: int):
+        number = index + 1
+        with self._lock:
+            if self._closed:
+                raise RuntimeError("this show is closed: open it again with open_show(...)")
+            if index == self._playing or index in self._jobs:
+                self._said.setdefault(number, "queued")
+                return
+            self._jobs.append(index)
+            self._said[number] = "queued"
+            self._wake.notify_all()
+
+    def _work(self):
+        while True:
+            with self._lock:
+                while not self._jobs and not self._closed:
+                    self._wake.wait()
+                if self._closed:
+                    return
+                index = self._jobs.popleft()
+                self._playing, self._error = index, None
+                self._said[index + 1] = "playing"
+            outcome = "done"
+            try:
+                state = self.runner.play_cue(index)
+                if state.phase == "stopped":
+                    outcome = "stopped"
+                elif state.cue == index:       # left on the cue (a skip back onto it, a fault given up)
+                    outcome = "ended"
+            except Exception as e:  # noqa: BLE001 - shown in the panel and on the cue's line
+                outcome = "error"
+                self._error = f"cue {index + 1}: {str(e).splitlines()[0] if str(e) else type(e).__name__}"
+                self.runner.log.write("live_error", cue=index, message=self._error)
+            with self._lock:
+                self._said[index + 1] = outcome
+                self._playing = None
+                self._cursor = self.runner.state.cue      # the next cue (len(plans) at the end of the show)
+                if outcome in ("stopped", "error"):
+                    for k in self._jobs:
+                        self._said[k + 1] = "not played: the show stopped"
+                    self._jobs.clear()
+                self._wake.notify_all()
+
+    def wait_idle(self, timeout: float | None = None) -> bool:
+        """Block until nothing plays or is queued (True), or ``timeout`` s pass (False)."""
+        end = None if timeout is None else time.monotonic() + timeout
+        with self._lock:
+            while self._playing is not None or self._jobs:
+                left = None if end is None else end - time.monotonic()
+                if left is not None and left <= 0:
+                    return False
+                self._wake.wait(0.1 if left is None else min(0.1, left))
+        return True
+
+    # -- the panel --------------------------------------------------------------------
     def press(self, action: str, arg=None) -> dict:
-        """The widget's callback: ``go`` (play the current cue in the background), ``hold``, ``skip``
-        (``arg`` cues, default 1), ``stop``. Returns the status."""
-        busy = self._thread is not None and self._thread.is_alive()
-        if action == "go":
-            if busy:
-                self.runner.command("go")
+        """The panel's callback (also OSC's): ``go``, ``hold``, ``skip`` (``arg`` cues, default 1),
+        ``back``, ``goto`` (``arg``: cue number from 1), ``stop``. Thread-safe; returns the status
+        with ``said``: what the press did."""
+        if action not in ACTIONS:
+            raise ValueError(f"unknown action {action!r}; use go, hold, skip, back, goto or stop")
+        n = len(self.show.plans)
+        with self._lock:
+            busy = self._playing is not None
+            if action == "back":
+                action, arg = "skip", -1
+            if action == "go":
+                if busy:
+                    self.runner.command("go")
+                    said = "GO: on to the next cue"
+                elif self._cursor >= n:
+                    said = "GO: the show is over (SKIP back, goto N or a cue cell plays a cue again)"
+                else:
+                    self._request(self._cursor)
+                    said = f"GO: cue {self._cursor + 1}"
+            elif action == "hold":
+                if busy:
+                    self.runner.command("hold")
+                    said = "HOLD: the arm comes to rest; GO continues"
+                else:
+                    said = "HOLD: nothing is playing"
+            elif action == "stop":
+                dropped = [k + 1 for k in self._jobs]
+                for k in dropped:
+                    self._said[k] = "not played: STOP"
+                self._jobs.clear()
+                if busy:
+                    self.runner.command("stop")
+                said = "STOP" + (f" (dropped queued cue {', '.join(map(str, dropped))})" if dropped else "") + \
+                       ("" if busy else ": nothing was playing")
             else:
-                k = self.runner.state.cue
-                self._thread = threading.Thread(target=self.runner.play_cue, args=(k,), daemon=True)
-                self._thread.start()
-        elif action in ("hold", "stop"):
-            if busy:
-                self.runner.command(action)
-        elif action == "skip":
-            if busy:
-                self.runner.command("skip", arg or 1)
-            else:
-                n = len(self.show.plans)
-                self.runner.state.cue = max(0, min(n - 1, self.runner.state.cue + int(arg or 1)))
-        else:
-            raise ValueError(f"unknown action {action!r}; use go, hold, skip or stop")
-        return self.status()
+                target = min(self._cursor, n - 1) + int(arg if arg is not None else 1) if action == "skip" \
+                    else int(arg) - 1
+                if action == "goto" and not 0 <= target < n:
+                    raise ValueError(f"goto {arg}: this show has cues 1–{n}")
+                target = max(0, min(n - 1, target))
+                if busy:
+                    if action == "skip":
+                        self.runner.command("skip", int(arg if arg is not None else 1))
+                    else:
+                        self.runner.command("goto", target)
+                else:
+                    self._cursor = target
+                said = f"{action.upper()}: cue {target + 1}" if not busy or action == "goto" else \
+                       f"SKIP {int(arg if arg is not None else 1):+d}"
+        self.runner.log.write("live_press", action=action, arg=arg, busy=busy)
+        return dict(self.status(), said=said)
 
-    def widget(self):
-        """GO / hold / skip buttons and the current cue, next cue and countdown (ipywidgets)."""
-        import ipywidgets as w
+    def interrupted(self):
+        """Jupyter's stop button (a kernel interrupt): stop the show, with the arm's jerk-limited ramp."""
+        with self._lock:
+            busy = self._playing is not None or bool(self._jobs)
+        if busy:
+            self.runner.log.write("kernel_interrupt", cue=self.runner.state.cue)
+            self.press("stop")
 
-        label = w.HTML()
-
-        def refresh(status=None):
-            s = status or self.status()
-            cur, nxt = s["current"], s["next"]
-            label.value = (f"<div style='font-size:1.6em'><b>{cur['number']} {cur['label']}</b> "
-                           f"[{s['phase']}] {s['countdown']}</div>" if cur else "<b>end of show</b>") + \
-                          (f"<div>next: {nxt['number']} {nxt['label']}</div>" if nxt else "")
-
-        buttons = []
-        for action in ("go", "hold", "skip", "stop"):
-            b = w.Button(description=action.upper())
-            b.on_click(lambda _b, a=action: refresh(self.press(a)))
-            buttons.append(b)
-        refresh()
-        box = w.VBox([w.HBox(buttons), label])
-        if running_in_ci():
-            return box
-        def tick():  # keep the countdown moving until the show ends or stops
-            import time
-            while not self._closed and self.status()["phase"] not in ("done", "stopped"):
-                time.sleep(0.5)
-                refresh()
-            refresh()
-        threading.Thread(target=tick, daemon=True).start()
-        return box
+    def widget(self) -> "Frame":
+        """The runner panel: GO / HOLD / SKIP / STOP, current and next cue, countdown (answers while
+        the kernel is busy: see the module doc)."""
+        return Frame(self.server.browser_url("control", via=self.via), height=190,
+                     text=lambda: _describe(self.status()))
 
     def close(self):
-        self._closed = True
-        if self.display:
-            self.display.close()
+        """Stop whatever plays (the arm comes to rest), then shut the servers and the robot."""
+        with self._lock:
+            busy = self._playing is not None
+        if busy:
+            self.press("stop")
+            self.wait_idle(30)
+        with self._lock:
+            self._closed = True
+            self._wake.notify_all()
+        self._worker.join(5)
+        if self._hooked:
+            _unhook_interrupt(self)
+        if self.osc:
+            self.osc.close()
+        self.server.close()
         self.runner.log.close()
         self.runner.audio.close()
         if self.runner.robot is not None:
@@ -139,6 +299,129 @@ class LiveShow:
             import shutil
 
             shutil.rmtree(self._scratch, ignore_errors=True)
+
+
+def _saved_cue(runner) -> int:
+    """Where a saved state of this show left off (a crash resumes there), else 0."""
+    from .state import load_state
+
+    try:
+        saved = load_state(runner.state_path)
+    except Exception:  # noqa: BLE001 - the runner itself reports a bad state file when it starts
+        return 0
+    if saved is None or saved.phase == "done" or saved.sheet_digest != runner.digest:
+        return 0
+    return min(int(saved.cue), len(runner.show.plans) - 1)
+
+
+def cue_line(number: int, label: str, status: dict, what: str) -> str:
+    """One cue cell's line: ``what`` its request became (queued, playing, done, stopped, …) told with the status."""
+    name = f"cue {number} {label}"
+    if what == "queued":
+        return f"{name} · queued: plays after cue {status['playing']}" if status.get("playing") else \
+               f"{name} · starting"
+    if what == "playing" and status.get("playing") == number:
+        phase = status["phase"]
+        if phase == "held":
+            return f"{name} · HELD, {status['countdown']} left · GO continues"
+        return f"{name} · {phase} · {status['countdown']} left"
+    if what == "playing":   # the runner moved on (GO, skip) while the cell's cue was asked for
+        cur = status.get("current")
+        return f"{name} · left for cue {cur['number']}" if cur else f"{name} · ended"
+    if what == "error":
+        return f"{name} · stopped: {status.get('error') or 'an error'}"
+    return f"{name} · {what}"
+
+
+def _describe(status: dict) -> str:
+    cur, nxt = status.get("current"), status.get("next")
+    text = f"[{status['phase']}] cue {cur['number']} {cur['label']} {status['countdown']}" if cur else "end of show"
+    return text + (f" | next: {nxt['number']} {nxt['label']}" if nxt else "")
+
+
+def _cursor_view(runner, cursor: int) -> dict:
+    """The current/next part of a status for the cue GO will play (the panel's cursor)."""
+    from .runner import _cue_view
+
+    plans = runner.show.plans
+    cur, nxt = plans[cursor], plans[cursor + 1] if cursor + 1 < len(plans) else None
+    from .runner import _mmss
+
+    return {"cue": cursor, "current": _cue_view(cur), "next": _cue_view(nxt),
+            "countdown_s": round(cur.body_duration, 1), "countdown": _mmss(cur.body_duration)}
+
+
+class Frame:
+    """A cell output: an iframe of one of the control server's pages (live without the kernel), and a
+    text line for plain-text front ends."""
+
+    def __init__(self, url: str, height: int, text):
+        self.url, self.height, self._text = url, height, text
+
+    def __repr__(self):
+        return f"{self._text()}  ({self.url})"
+
+    def _repr_html_(self):
+        from html import escape
+
+        return (f'<iframe src="{escape(self.url)}" style="width:100%;height:{self.height}px;border:0" '
+                f'title="breathless-kit show control"></iframe>')
+
+
+# -- Jupyter's stop button ------------------------------------------------------------------
+# ipykernel ignores SIGINT while idle and raises KeyboardInterrupt in a running cell. A show
+# playing in the background must hear both: the idle handler the kernel restores after each
+# cell becomes ours, and a cell that ended in KeyboardInterrupt stops the show too.
+_LIVE: list = []
+
+
+def _hook_interrupt(live) -> bool:
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return False
+    ip = get_ipython()
+    kernel = getattr(ip, "kernel", None)
+    if ip is None or kernel is None or threading.current_thread() is not threading.main_thread():
+        return False
+    if not _LIVE:
+        previous = getattr(kernel, "saved_sigint_handler", signal.SIG_IGN)
+
+        def on_sigint(signum, frame):
+            for show in list(_LIVE):
+                show.interrupted()
+            if callable(previous):
+                previous(signum, frame)
+
+        on_sigint.previous = previous
+        kernel.saved_sigint_handler = on_sigint       # what ipykernel restores when a cell ends
+        ip.events.register("post_run_cell", _after_cell)
+    _LIVE.append(live)
+    return True
+
+
+def _after_cell(result):
+    if isinstance(getattr(result, "error_in_exec", None), KeyboardInterrupt):
+        for show in list(_LIVE):
+            show.interrupted()
+
+
+def _unhook_interrupt(live):
+    if live in _LIVE:
+        _LIVE.remove(live)
+    if _LIVE:
+        return
+    from IPython import get_ipython
+
+    ip = get_ipython()
+    kernel = getattr(ip, "kernel", None) if ip is not None else None
+    handler = getattr(kernel, "saved_sigint_handler", None)
+    if kernel is not None and hasattr(handler, "previous"):
+        kernel.saved_sigint_handler = handler.previous
+    try:
+        ip.events.unregister("post_run_cell", _after_cell)
+    except (ValueError, AttributeError):
+        pass
 
 
 def open_show(sheet, robot="sim", **options) -> LiveShow:
