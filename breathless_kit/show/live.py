@@ -221,8 +221,9 @@ class LiveShow:
                 action, arg = "skip", -1
             if action == "go":
                 if busy:
+                    held = self.runner.status()["phase"] in ("held", "blocked", "waiting")
                     self.runner.command("go")
-                    said = "GO: on to the next cue"
+                    said = "GO: the cue continues" if held else "GO: on to the next cue"
                 elif self._cursor >= n:
                     said = "GO: the show is over (SKIP back, goto N or a cue cell plays a cue again)"
                 else:
