@@ -1,11 +1,22 @@
 """The operator console: ``breathless show SHEET --robot sim|ur:HOST [--display PORT]``.
 
-One operator runs the show from a terminal. Commands are read line by line (so a test,
-or a foot pedal that types, can drive it)::
+One operator runs the show from a terminal. On a terminal single keys act at once::
+
+    space | Enter        GO: start the show / the next cue (ends an open cue)
+    h                    HOLD the arm where it is (GO continues from there)
+    s  /  b              skip to the next cue / back to the previous one
+    q                    STOP the show — after a confirmation (y); Ctrl-C stops at once
+    ?                    print the current and next cue
+
+and typed commands still work: any other key starts one (``goto 5``), ``:`` types one
+that begins with a key letter (``:skip 3``, ``:status``); Enter sends it, Esc drops it.
+Without a terminal (a pipe, a test, a foot pedal that types) commands are read line by
+line::
 
     go | g | <Enter>     start the show / the next cue (ends an open cue)
     hold | h             hold the arm where it is (go continues from there)
     skip [N] | s [N]     skip N cues (default 1; negative goes back)
+    back | b             back one cue
     goto N               go to cue N (as numbered on the display, from 1)
     stop | q             stop the show (the state is kept: run again to resume)
     status              print the current and next cue
@@ -19,16 +30,30 @@ import re
 import sys
 import threading
 
-from ..errors import UserError
 
-HELP = "commands: go (Enter), hold, skip [N], goto N, status, stop"
-COMMANDS = """operator commands (type one a line, then Enter):
+HELP = "commands: go (Enter), hold, skip [N], back, goto N, status, stop"
+KEYS_HELP = ("keys: space GO · h HOLD · s skip · b back · q stop (asks) · ? status · "
+             "type a command (goto 5, :skip 3) and Enter")
+COMMANDS = """on a terminal, single keys act at once:
+  space | Enter        GO
+  h                    HOLD
+  s / b                skip to the next cue / back one
+  q                    stop (asks to confirm with y; Ctrl-C stops at once)
+  ?                    status
+  (any other key starts a typed command; ':' types one that begins with a key letter)
+
+operator commands (typed, or one a line from a pipe, then Enter):
   go | g | <Enter>     start the show / the next cue (ends an open cue)
   hold | h             hold the arm where it is (go continues from there)
   skip [N] | s [N]     skip N cues (default 1; negative goes back)
+  back | b             back one cue
   goto N               go to cue N (as numbered on the display, from 1)
   status | ?           print the current and next cue
   stop | q             stop the show (the state is kept: run again to resume)"""
+
+KEYS = {" ": ("go", None), "\r": ("go", None), "\n": ("go", None), "h": ("hold", None), "s": ("skip", 1),
+        "b": ("skip", -1), "?": ("status", None), "q": ("confirm", None)}
+"""Single keys on a terminal → commands (``confirm``: ask before stopping)."""
 
 
 def parse_command(line: str):
@@ -45,6 +70,8 @@ def parse_command(line: str):
         return ("stop", None)
     if word in ("status", "?"):
         return ("status", None)
+    if word in ("back", "b") and not rest:
+        return ("skip", -1)
     if word in ("skip", "s", "goto") and rest and not re.fullmatch(r"[+-]?\d+", rest[0]):
         raise ValueError(f"{word} {rest[0]}: give a whole number, e.g. 'skip 2', 'skip -1' or 'goto 5'")
     if word in ("skip", "s"):
@@ -67,11 +94,69 @@ def describe(status: dict) -> str:
     return line + f" | {status.get('countdown', '')}"
 
 
-def run_console(runner, lines=None, out=None, display=None) -> int:
-    """Drive ``runner`` from ``lines`` (default: standard input) until the show ends or stops."""
+class KeyReader:
+    """Single keys and typed commands from a terminal: an explicit state machine over key presses.
+
+    :meth:`feed` takes one character and returns a command ``(name, arg)``, or None while a
+    command is being typed or confirmed; ``echo`` is what to show for it. States: ``"keys"``
+    (a key acts at once), ``"typing"`` (a command line is being typed), ``"confirm"`` (q
+    asked whether to stop).
+    """
+
+    def __init__(self):
+        self.state, self.buffer, self.echo = "keys", "", ""
+
+    def feed(self, ch: str):
+        self.echo = ""
+        if self.state == "confirm":
+            self.state = "keys"
+            if ch in "yY":
+                return ("stop", None)
+            self.echo = "stop cancelled: the show goes on\n"
+            return None
+        if self.state == "keys":
+            if ch in KEYS:
+                name, arg = KEYS[ch]
+                if name == "confirm":
+                    self.state = "confirm"
+                    self.echo = "stop the show? y = stop, any other key = go on "
+                    return None
+                return (name, arg)
+            if ch == ":" or ch.isprintable():
+                self.state, self.buffer = "typing", "" if ch == ":" else ch
+                self.echo = ": " + self.buffer
+            return None
+        # typing
+        if ch in "\r\n":
+            line, self.state, self.buffer = self.buffer, "keys", ""
+            self.echo = "\n"
+            return ("line", line)
+        if ch == "\x1b":
+            self.state, self.buffer, self.echo = "keys", "", " (dropped)\n"
+        elif ch in "\x7f\x08":
+            if self.buffer:
+                self.buffer, self.echo = self.buffer[:-1], "\b \b"
+            else:
+                self.state = "keys"
+        elif ch.isprintable():
+            self.buffer += ch
+            self.echo = ch
+        return None
+
+
+def run_console(runner, lines=None, out=None, display=None, keys=None) -> int:
+    """Drive ``runner`` from ``lines`` (default: standard input) until the show ends or stops.
+
+    ``keys`` (default: standard input is a terminal) reads single keys instead of lines."""
     out = out or sys.stdout
+    keys = (lines is None and sys.stdin.isatty()) if keys is None else keys
     lines = sys.stdin if lines is None else lines
     result = {}
+    printing = threading.Lock()
+
+    def say(text):
+        with printing:
+            print(text, file=out, flush=True)
 
     def work():
         try:
@@ -83,37 +168,87 @@ def run_console(runner, lines=None, out=None, display=None) -> int:
 
     def on_status(status):
         key = (status["cue"], status["phase"])
-        if key != seen.get("key") and status["phase"] in ("entry", "waiting", "held", "done", "stopped", "fault"):
+        if key != seen.get("key") and status["phase"] in ("entry", "waiting", "held", "done", "stopped", "fault",
+                                                          "blocked"):
             seen["key"] = key
-            print(describe(status), file=out, flush=True)
+            say(describe(status))
 
     runner.on_status = on_status
     thread = threading.Thread(target=work, name="show-runner", daemon=True)
     thread.start()
     if display is not None:
-        print(f"cue display: {display.url}   lighting: {display.url}lighting", file=out, flush=True)
-    print(HELP, file=out, flush=True)
-    for line in lines:
-        if not thread.is_alive():
-            break
+        say(f"cue display: {display.url}   lighting: {display.url}lighting")
+    say(KEYS_HELP if keys else HELP)
+
+    def send(name, arg) -> bool:
+        """Apply one command; True when the console should stop reading."""
+        if name == "status":
+            say(describe(runner.status()))
+            return False
+        runner.command(name, arg)
+        shown = "" if arg is None else " " + str(arg + 1 if name == "goto" else arg)
+        say(f"> {name}{shown}")
+        return name == "stop"
+
+    def apply(line) -> bool:
         try:
             name, arg = parse_command(line)
         except ValueError as e:
-            print(f"? {e}", file=out, flush=True)
-            continue
-        if name == "status":
-            print(describe(runner.status()), file=out, flush=True)
-            continue
-        runner.command(name, arg)
-        print(f"> {name}{'' if arg is None else ' ' + str(arg)}", file=out, flush=True)
-        if name == "stop":
-            break
-    thread.join()
+            say(f"? {e}")
+            return False
+        return send(name, arg)
+
+    try:
+        if keys:
+            _read_keys(sys.stdin if lines is sys.stdin else lines, thread, send, apply, out, printing)
+        else:
+            for line in lines:
+                if not thread.is_alive() or apply(line):
+                    break
+        thread.join()
+    except KeyboardInterrupt:        # Ctrl-C: stop now (the arm comes to rest on its ramp), then say so
+        say("\nCtrl-C: stopping the show")
+        runner.command("stop")
+        thread.join(30)
     if "error" in result:
-        if isinstance(result["error"], UserError):
-            raise result["error"]
         raise result["error"]
     st = result.get("state")
-    print(f"show {st.phase if st else '?'} at cue {st.cue + 1 if st else '?'}; "
-          f"{st.show_time if st else 0:.1f} s of show", file=out, flush=True)
+    say(f"show {st.phase if st else '?'} at cue {st.cue + 1 if st else '?'}; "
+        f"{st.show_time if st else 0:.1f} s of show")
     return 0
+
+
+def _read_keys(stream, thread, send, apply, out, printing):
+    """Read single keys from the terminal ``stream`` (cbreak mode, restored on the way out)."""
+    import os
+    import select
+    import termios
+    import tty
+
+    fd = stream.fileno()
+    saved = termios.tcgetattr(fd)
+    reader = KeyReader()
+    try:
+        tty.setcbreak(fd)              # keys without Enter, no echo; Ctrl-C still interrupts
+        while thread.is_alive():
+            ready, _, _ = select.select([fd], [], [], 0.2)
+            if not ready:
+                continue
+            data = os.read(fd, 64)
+            if not data:               # the terminal closed: wait for the show, as at the end of input
+                break
+            for ch in data.decode(errors="replace"):
+                if ch == "\x04":      # Ctrl-D: end of input
+                    return
+                command = reader.feed(ch)
+                if reader.echo:
+                    with printing:
+                        out.write(reader.echo)
+                        out.flush()
+                if command is None:
+                    continue
+                name, arg = command
+                if (apply(arg) if name == "line" else send(name, arg)):
+                    return
+    finally:
+        termios.tcsetattr(fd, termios.TCSADRAIN, saved)

@@ -1,0 +1,146 @@
+"""The operator console under a real pseudo-terminal: single keys act at once, typed commands still work."""
+import fcntl
+import os
+import select
+import subprocess
+import sys
+import termios
+import time
+from pathlib import Path
+
+import pytest
+
+from breathless_kit.show.console import KeyReader
+from breathless_kit.show.state import load_state, read_log
+
+ROOT = Path(__file__).resolve().parents[1]
+SHORT = ROOT / "media" / "show" / "short"
+
+
+class Terminal:
+    """``breathless ARGS`` on the slave side of a pty (its controlling terminal); we type on the master."""
+
+    def __init__(self, args):
+        self.master, slave = os.openpty()
+        self.cooked = termios.tcgetattr(slave)[3] & (termios.ECHO | termios.ICANON)
+        env = {**os.environ, "SDL_AUDIODRIVER": "dummy", "PYTHONPATH": str(ROOT), "TERM": "xterm"}
+
+        def own_terminal():
+            os.setsid()
+            fcntl.ioctl(0, termios.TIOCSCTTY, 0)
+
+        self.proc = subprocess.Popen([sys.executable, "-m", "breathless_kit.cli", *args], stdin=slave, stdout=slave,
+                                     stderr=slave, env=env, preexec_fn=own_terminal, close_fds=True)
+        os.close(slave)
+        self.text = ""
+
+    def read(self, seconds=0.1):
+        end = time.monotonic() + seconds
+        while True:
+            left = end - time.monotonic()
+            if left <= 0:
+                return self.text
+            ready, _, _ = select.select([self.master], [], [], left)
+            if ready:
+                try:
+                    self.text += os.read(self.master, 4096).decode(errors="replace")
+                except OSError:      # the child closed the terminal
+                    return self.text
+
+    def expect(self, needle, seconds=20.0, after=0):
+        end = time.monotonic() + seconds
+        while needle not in self.text[after:]:
+            if time.monotonic() > end:
+                raise AssertionError(f"{needle!r} not seen; the terminal shows:\n{self.text[-2000:]}")
+            self.read(0.05)
+        return self.text.index(needle, after) + len(needle)
+
+    def type(self, keys):
+        os.write(self.master, keys.encode())
+
+    def close(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait(10)
+        os.close(self.master)
+
+
+@pytest.fixture
+def terminal(tmp_path):
+    made = []
+
+    def start(*extra):
+        made.append(Terminal(["show", str(SHORT), "--robot", "sim", "--state", str(tmp_path / "state.json"),
+                              "--no-audio", *extra]))
+        return made[-1]
+
+    yield start
+    for t in made:
+        t.close()
+
+
+def test_single_keys_and_typed_commands_under_a_pty(terminal, tmp_path):
+    t = terminal()
+    at = t.expect("keys: space GO")
+    at = t.expect("[waiting] cue 1/7 Tap to begin", after=0)
+    t.type("goto 4")                                  # 'g' is no key: it starts a typed command
+    at = t.expect(": goto 4", after=at)
+    assert "> goto" not in t.read(0.3)[at:]           # nothing happens before Enter
+    t.type("\r")
+    at = t.expect("> goto 4", after=at)
+    at = t.expect("[entry] cue 4/7 Morning coffee", after=at)
+    t.type(" ")                                       # space: GO
+    at = t.expect("> go", after=at)
+    time.sleep(1.0)
+    t.type("h")                                       # h: HOLD at once (no Enter)
+    at = t.expect("> hold", after=at)
+    at = t.expect("[held] cue 4/7", after=at)
+    t.type(" ")                                       # GO continues
+    at = t.expect("> go", after=at)
+    t.type("s")                                       # s: skip to the next cue
+    at = t.expect("> skip 1", after=at)
+    at = t.expect("cue 5/7 Coffee break", after=at)
+    t.type("b")                                       # b: back one
+    at = t.expect("> skip -1", after=at)
+    at = t.expect("cue 4/7 Morning coffee", after=at)
+    t.type(":status\r")                               # ':' types a command that begins with a key letter
+    at = t.expect("cue 4/7 Morning coffee", after=at)
+    t.type("q")                                       # q asks first …
+    at = t.expect("stop the show? y = stop", after=at)
+    t.type("n")
+    at = t.expect("stop cancelled", after=at)
+    assert load_state(tmp_path / "state.json").phase not in ("stopped", "done")
+    t.type("q")                                       # … and stops on y
+    at = t.expect("stop the show?", after=at)
+    t.type("y")
+    at = t.expect("> stop", after=at)
+    t.expect("show stopped at cue 4", after=at)
+    assert t.proc.wait(20) == 0
+    log = read_log(tmp_path / "show.jsonl")
+    assert [(e["command"], e.get("arg")) for e in log if e["event"] == "command"] == [
+        ("goto", 3), ("go", None), ("hold", None), ("go", None), ("skip", 1), ("skip", -1), ("stop", None)]
+    assert load_state(tmp_path / "state.json").phase == "stopped"
+
+
+def test_ctrl_c_stops_the_show_and_gives_the_terminal_back(terminal, tmp_path):
+    t = terminal()
+    at = t.expect("[waiting] cue 1/7 Tap to begin")
+    t.type("goto 2\r ")                              # Alarm, a motif, then GO
+    at = t.expect("> go", after=at)
+    time.sleep(1.0)
+    t.type("\x03")                                    # Ctrl-C on the terminal: SIGINT to the console
+    at = t.expect("Ctrl-C: stopping the show", after=at)
+    t.expect("show stopped at cue 2", seconds=5, after=at)
+    assert t.proc.wait(20) == 0
+    assert termios.tcgetattr(t.master)[3] & (termios.ECHO | termios.ICANON) == t.cooked != 0   # echo, lines back
+    assert load_state(tmp_path / "state.json").phase == "stopped"
+
+
+def test_key_reader_states():
+    r = KeyReader()
+    assert [r.feed(c) for c in " hsb?"] == [("go", None), ("hold", None), ("skip", 1), ("skip", -1), ("status", None)]
+    assert r.feed("q") is None and r.state == "confirm" and r.feed("x") is None and r.state == "keys"
+    assert [r.feed(c) for c in "goto 55"][-1] is None and r.buffer == "goto 55"
+    assert r.feed("\x7f") is None and r.buffer == "goto 5" and r.feed("\r") == ("line", "goto 5")
+    assert [r.feed(c) for c in ":skip 3\x1b"][-1] is None and r.state == "keys" and r.buffer == ""
+    assert r.feed("q") is None and r.feed("y") == ("stop", None)
