@@ -1,6 +1,7 @@
 """The operator console under a real pseudo-terminal: single keys act at once, typed commands still work."""
 import fcntl
 import os
+import re
 import select
 import subprocess
 import sys
@@ -9,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+from pythonosc.udp_client import SimpleUDPClient
 
 from breathless_kit.show.console import KeyReader
 from breathless_kit.show.state import load_state, read_log
@@ -122,11 +124,14 @@ def test_single_keys_and_typed_commands_under_a_pty(terminal, tmp_path):
     assert load_state(tmp_path / "state.json").phase == "stopped"
 
 
-def test_ctrl_c_stops_the_show_and_gives_the_terminal_back(terminal, tmp_path):
-    t = terminal()
+def test_osc_cue_then_ctrl_c_stops_the_show_and_gives_the_terminal_back(terminal, tmp_path):
+    t = terminal("--osc-in", "127.0.0.1:0")
     at = t.expect("[waiting] cue 1/7 Tap to begin")
-    t.type("goto 2\r ")                              # Alarm, a motif, then GO
-    at = t.expect("> go", after=at)
+    port = int(re.search(r"OSC in: udp 127\.0\.0\.1:(\d+)", t.text).group(1))
+    qlab = SimpleUDPClient("127.0.0.1", port)          # the cue comes from QLab this time
+    qlab.send_message("/breathless/goto", 2)
+    at = t.expect("[entry] cue 2/7 Alarm", after=at)
+    qlab.send_message("/breathless/go", [])
     time.sleep(1.0)
     t.type("\x03")                                    # Ctrl-C on the terminal: SIGINT to the console
     at = t.expect("Ctrl-C: stopping the show", after=at)

@@ -26,6 +26,11 @@ def register(sub):
     p.add_argument("--display-host", default="127.0.0.1",
                    help="address for the display (default 127.0.0.1; give the LAN address to show it on a tablet)")
     p.add_argument("--osc", metavar="HOST:PORT", help="send the Lighting column's OSC messages there (QLab, Eos)")
+    p.add_argument("--osc-in", metavar="[ADDRESS:]PORT",
+                   help="take /breathless/go, /hold, /skip, /back, /goto N, /stop, /state over OSC (UDP) on PORT "
+                        "(127.0.0.1 unless an ADDRESS of this machine is given, which needs --osc-allow)")
+    p.add_argument("--osc-allow", metavar="ADDR[,ADDR]", default="",
+                   help="the only senders (IP addresses or networks) whose OSC commands are obeyed")
     p.add_argument("--auto", action="store_true", help="start without GO and run open cues for their planned length")
     p.add_argument("--fast", action="store_true", help="with --robot sim: as fast as possible instead of real time")
     p.add_argument("--state", metavar="STATE.json", help="state file (default out/show/<sheet>/state.json)")
@@ -63,7 +68,7 @@ def _state_paths(args):
 
 def _cmd_show(args) -> int:
     from ..robot import connect, parse_robot
-    from .audio import Player
+    from .audio import Player, sound_note
     from .compile import compile_show
     from .console import run_console
     from .display import CueDisplay
@@ -85,9 +90,21 @@ def _cmd_show(args) -> int:
                     audio=Player(enabled=not args.no_audio), lighting=lighting, profile=args.profile)
     display = CueDisplay(runner.status, host=args.display_host, port=args.display).start() \
         if args.display is not None else None
+    osc_in = None
+    if args.osc_in:
+        from .osc import OscControl, runner_command
+
+        osc_in = OscControl(runner_command(runner), runner.status, args.osc_in, allow=args.osc_allow).start()
+        host, port = osc_in.address
+        print(f"OSC in: udp {host}:{port} (/breathless/go, /hold, /skip, /back, /goto N, /stop, /state)")
+    note = sound_note(not args.no_audio)
+    if note:
+        print(note)
     try:
         return run_console(runner, display=display)
     finally:
+        if osc_in:
+            osc_in.close()
         runner.log.close()
         runner.audio.close()
         if display:
