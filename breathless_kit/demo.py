@@ -41,15 +41,30 @@ def _call_section(func, out_dir: Path, motifs: dict):
     return func(out_dir, motifs=motifs) if wants_motifs else func(out_dir)
 
 
-def _sections(out_dir: Path, motifs: dict, specs) -> list[str]:
+def _progress(total: int, progress):
+    """A tqdm bar on standard error (``progress`` True, or None when it is a terminal), on a file, or none."""
+    from tqdm import tqdm
+
+    if progress is None:
+        progress = sys.stderr.isatty()
+    file = progress if hasattr(progress, "write") else sys.stderr
+    return tqdm(total=total, file=file, disable=not progress, unit="step", mininterval=0.5, dynamic_ncols=True,
+                desc="demo", bar_format="{desc}{n_fmt}/{total_fmt} |{bar}| {elapsed}")
+
+
+def _sections(out_dir: Path, motifs: dict, specs, bar=None) -> list[str]:
     out = []
     for spec in specs:
+        if bar is not None:
+            bar.set_description(f"demo: {spec.rpartition('.')[2].partition(':')[0]} section")
         t0 = time.perf_counter()
         try:
             fragment = _call_section(_load_section(spec), out_dir, motifs)
         except Exception as e:  # a broken section must not hide the gallery, nor be hidden
             print(f"demo: section {spec} failed: {e!r}", file=sys.stderr)
             fragment = f"<p class=error>{html.escape(spec)} failed: {html.escape(repr(e))}</p>"
+        if bar is not None:
+            bar.update(1)
         if fragment:
             took = f'<p class="meta">({html.escape(spec)}: {time.perf_counter() - t0:.1f} s)</p>'
             out.append(f'<section class="extra">{fragment}{took}</section>')
@@ -77,11 +92,13 @@ section.extra {margin-top: 2em}"""
 
 
 def run_demo(motif_dir="motifs", out_dir="out/demo", *, rate: float = 500.0, sections=None,
-             detail: float = 0.004) -> Path:
+             detail: float = 0.004, progress=None) -> Path:
     """Write the gallery of every motif in ``motif_dir`` to ``out_dir``; returns ``index.html``.
 
     Each motif is sampled at ``rate`` Hz (the controller's 500 by default); its preview
     animates the samples at 30 fps. ``sections`` overrides :data:`DEMO_SECTIONS`.
+    ``progress``: a progress bar (tqdm) of motifs and sections on standard error — by
+    default when it is a terminal (``make demo``); True, False, or a file to write it to.
     Raises :class:`~breathless_kit.errors.MotifError` (exit 2) naming every bad file.
     """
     from . import design
@@ -97,8 +114,11 @@ def run_demo(motif_dir="motifs", out_dir="out/demo", *, rate: float = 500.0, sec
     out_dir.mkdir(parents=True, exist_ok=True)
     limits = design.readout_limits("stage")
     cards = []
+    specs = DEMO_SECTIONS if sections is None else sections
+    bar = _progress(len(motifs) + len(specs), progress)
     t0 = time.perf_counter()
     for stem, motif in motifs.items():
+        bar.set_description(f"demo: motif {stem}")
         t, q = motif.sample(rate)
         folder = out_dir / stem
         preview(t, q, folder / "preview.html", detail=detail)
@@ -108,8 +128,11 @@ def run_demo(motif_dir="motifs", out_dir="out/demo", *, rate: float = 500.0, sec
         v = max(rows, key=lambda r: r.bound_velocity / r.velocity_limit)
         peaks = f"peak |v| {v.bound_velocity:.2f} rad/s on {v.joint} (limit {v.velocity_limit:g})"
         cards.append(_card(stem, motif, worst, peaks))
+        bar.update(1)
     elapsed = time.perf_counter() - t0
-    extra = _sections(out_dir, motifs, DEMO_SECTIONS if sections is None else sections)
+    extra = _sections(out_dir, motifs, specs, bar)
+    bar.set_description("demo: done")
+    bar.close()
     page = f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>breathless-kit demo</title><style>{_STYLE}</style></head>
 <body>

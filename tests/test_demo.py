@@ -1,4 +1,5 @@
 """``run_demo``: the gallery of a motif folder, and the hook for other areas' sections."""
+import io
 import re
 import sys
 import types
@@ -42,8 +43,11 @@ def section_module():
 
 def test_gallery_links_a_preview_and_a_plot_per_motif(tmp_path, section_module):
     folder = _motifs(tmp_path / "motifs")
+    bar = io.StringIO()
     index = demo.run_demo(folder, tmp_path / "out", sections=[
-        f"{section_module}:demo_section", f"{section_module}:broken", f"{section_module}:out_dir_only"])
+        f"{section_module}:demo_section", f"{section_module}:broken", f"{section_module}:out_dir_only"], progress=bar)
+    shown = bar.getvalue()        # the progress bar: one step per motif and per section
+    assert "demo: motif nod: 1/5" in shown and "demo: out_dir_only section" in shown and "demo: done: 5/5" in shown
     assert index == tmp_path / "out" / "index.html"
     page = index.read_text()
     links = set(re.findall(r'(?:href|src)="([^"]+)"', page))
