@@ -49,7 +49,7 @@ def _progress(total: int, progress):
         progress = sys.stderr.isatty()
     file = progress if hasattr(progress, "write") else sys.stderr
     return tqdm(total=total, file=file, disable=not progress, unit="step", mininterval=0.5, dynamic_ncols=True,
-                desc="demo", bar_format="{desc}{n_fmt}/{total_fmt} |{bar}| {elapsed}")
+                desc="demo: ", bar_format="{desc}{n_fmt}/{total_fmt} |{bar}| {elapsed}")
 
 
 def _sections(out_dir: Path, motifs: dict, specs, bar=None) -> list[str]:

@@ -47,7 +47,7 @@ def test_gallery_links_a_preview_and_a_plot_per_motif(tmp_path, section_module):
     index = demo.run_demo(folder, tmp_path / "out", sections=[
         f"{section_module}:demo_section", f"{section_module}:broken", f"{section_module}:out_dir_only"], progress=bar)
     shown = bar.getvalue()        # the progress bar: one step per motif and per section
-    assert "demo: motif nod: 1/5" in shown and "demo: out_dir_only section" in shown and "demo: done: 5/5" in shown
+    assert "demo: motif nod: 1/5 |" in shown and re.search(r"demo: done: 5/5 \|#{10}\| \d\d:\d\d\s*$", shown)
     assert index == tmp_path / "out" / "index.html"
     page = index.read_text()
     links = set(re.findall(r'(?:href|src)="([^"]+)"', page))
