@@ -8,3 +8,18 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 from pathlib import Path as _Path
 
 os.chdir(_Path(__file__).resolve().parents[1])
+
+
+import pytest as _pytest
+
+
+@_pytest.fixture(scope="session")
+def jupyterlab():
+    """One real JupyterLab server (and headless Chromium) for the session: see jupyter_support."""
+    from jupyter_support import JupyterLab
+
+    lab = JupyterLab()
+    try:
+        yield lab
+    finally:
+        lab.close()
