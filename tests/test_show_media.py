@@ -97,3 +97,29 @@ def test_show_fires_each_cues_lighting_and_music(osc_server, tmp_path):
     assert all(e["playing"] and e["offset_ms"] < 100 for e in audio)
     starts = {e["cue"]: e["t_wall"] for e in log if e["event"] == "cue_start"}
     assert all(e["t_wall"] >= starts[e["cue"]] for e in audio)
+
+
+def test_no_sound_card_no_alsa_noise_one_plain_line(tmp_path):
+    """Without SDL_AUDIODRIVER set: on a machine without a sound card the mixer runs silently on SDL's
+    dummy driver (no ALSA "cannot find card" lines) and one line says music cues are not heard."""
+    import os
+    import subprocess
+    import sys
+
+    song = synth_song(tmp_path / "song.wav", seconds=0.5, seed="n")
+    code = ("from breathless_kit.show.audio import Player, has_sound_card, sound_note\n"
+            "print('card', has_sound_card()); print(sound_note()); print(sound_note())\n"
+            f"p = Player(); p.prepare(); print('playing', p.start({str(song)!r})['playing']); p.close()")
+    env = {k: v for k, v in os.environ.items() if k != "SDL_AUDIODRIVER"}
+    env["PYTHONPATH"] = str(ROOT)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "ALSA" not in r.stderr + r.stdout and "cannot find card" not in r.stderr
+    card = r.stdout.split()[1] == "True"
+    lines = r.stdout.splitlines()
+    if card:   # a machine that can play: nothing to say
+        assert lines[1:3] == ["None", "None"]
+    else:
+        assert lines[1] == "music: no sound card on this machine: music cues are logged (and timed) but not heard"
+        assert lines[2] == "None"                    # said once
+    assert lines[3] == "playing True"                # the mixer runs (and is timed) either way
