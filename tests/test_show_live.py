@@ -69,6 +69,14 @@ def test_a_cue_cell_returns_at_once_and_another_queues(live):
     assert s["phase"] == "stopped" and s["arm_speed"] == 0.0
     assert s["lines"] == {"2": "cue 2 Alarm · stopped", "3": "cue 3 Teach me · not played: STOP"}
     assert live.press("hold")["said"] == "HOLD: nothing is playing"
+    live.cue(2)                                  # the open_show cell run again while a cue plays:
+    assert wait_for(lambda: live.status()["phase"] == "body", 10)
+    again = open_show(SHORT, state=live.runner.state_path, audio=False, realtime=True, wait=False, via="loopback")
+    try:                                         # the first show stops (arm at rest) and closes
+        assert live._closed and live.runner.state.phase == "stopped"
+        assert again.status()["current"]["number"] == 2 and again.status()["phase"] == "ready"   # GO resumes there
+    finally:
+        again.close()
 
 
 def test_hold_answers_while_the_interpreter_is_busy(live):

@@ -37,6 +37,7 @@ from ..ci import running_in_ci
 
 ACTIONS = ("go", "hold", "skip", "back", "goto", "stop")
 RESTING = ("done", "stopped")
+_OPEN: dict = {}   # state file → the LiveShow using it
 
 
 class LiveShow:
@@ -73,6 +74,10 @@ class LiveShow:
             state = folder / "state.json"
         state = Path(state)
         state.parent.mkdir(parents=True, exist_ok=True)
+        before = _OPEN.get(state.resolve())
+        if before is not None and not before._closed:   # the open_show cell run again: one runner per state
+            print("closing the show opened before on the same state file (its arm comes to rest first)")
+            before.close()
         realtime = (not running_in_ci()) if realtime is None else bool(realtime)
         options = {"realtime": realtime} if kind == "sim" else {}
         self.runner = Runner(self.show, lambda: connect(robot, profile=profile, **options), state,
@@ -99,6 +104,7 @@ class LiveShow:
 
             self.osc = OscControl(self.press, self.status, osc_in, allow=osc_allow).start()
         self._hooked = _hook_interrupt(self)
+        _OPEN[state.resolve()] = self
         note = sound_note(audio)
         if note:
             print(note)
@@ -279,6 +285,8 @@ class LiveShow:
     def close(self):
         """Stop whatever plays (the arm comes to rest), then shut the servers and the robot."""
         with self._lock:
+            if self._closed:
+                return
             busy = self._playing is not None
         if busy:
             self.press("stop")
@@ -287,6 +295,8 @@ class LiveShow:
             self._closed = True
             self._wake.notify_all()
         self._worker.join(5)
+        if _OPEN.get(self.runner.state_path.resolve()) is self:
+            del _OPEN[self.runner.state_path.resolve()]
         if self._hooked:
             _unhook_interrupt(self)
         if self.osc:
