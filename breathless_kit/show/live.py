@@ -183,6 +183,7 @@ class LiveShow:
                 self._said[index + 1] = "playing"
             outcome = "done"
             try:
+                self.runner.stopped = False     # a cue cell after a STOP plays its cue
                 state = self.runner.play_cue(index)
                 if state.phase == "stopped":
                     outcome = "stopped"

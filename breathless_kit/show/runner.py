@@ -180,7 +180,6 @@ class Runner(CuePlayer):
     def play_cue(self, index: int) -> ShowState:
         """Play one cue (the live-show notebook's cells): go to ``index``, play it, stop there."""
         resume_kind = self.start()
-        self.stopped = False   # a cue cell after a STOP plays its cue
         if index != self.state.cue or self.state.phase in ("done", "stopped"):
             self._advance(index)
             resume_kind = None
