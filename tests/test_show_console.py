@@ -90,7 +90,7 @@ def test_single_keys_and_typed_commands_under_a_pty(terminal, tmp_path):
     assert "> goto" not in t.read(0.3)[at:]           # nothing happens before Enter
     t.type("\r")
     at = t.expect("> goto 4", after=at)
-    at = t.expect("[entry] cue 4/7 Morning coffee", after=at)
+    at = t.expect("] cue 4/7 Morning coffee", after=at)        # [entry] or [waiting]: at cue 4, not moving
     t.type(" ")                                       # space: GO
     at = t.expect("> go", after=at)
     time.sleep(1.0)
@@ -130,7 +130,7 @@ def test_osc_cue_then_ctrl_c_stops_the_show_and_gives_the_terminal_back(terminal
     port = int(re.search(r"OSC in: udp 127\.0\.0\.1:(\d+)", t.text).group(1))
     qlab = SimpleUDPClient("127.0.0.1", port)          # the cue comes from QLab this time
     qlab.send_message("/breathless/goto", 2)
-    at = t.expect("[entry] cue 2/7 Alarm", after=at)
+    at = t.expect("] cue 2/7 Alarm", after=at)
     qlab.send_message("/breathless/go", [])
     time.sleep(1.0)
     t.type("\x03")                                    # Ctrl-C on the terminal: SIGINT to the console
