@@ -133,7 +133,7 @@ button { font-size: 1.25em; font-weight: 700; min-width: 6em; margin: 0 .4em .4e
 #stop { background: #c62828; color: #fff; }
 #current-cue { font-size: 1.5em; font-weight: 700; } #phase { color: #c62828; font-weight: 700; }
 #countdown { font-size: 1.5em; font-variant-numeric: tabular-nums; margin-left: .5em; }
-#next-cue, #said { color: #555; } #line { font-size: 1.05em; }
+#next-cue, #said { color: #555; } #line { font-size: 1.05em; } .links { font-size: .85em; }
 """
 
 _PANEL_SCRIPT = """
@@ -180,7 +180,9 @@ def control_page(kind: str = "control") -> str:
         buttons = "".join(f'<button id="{n}" data-name="{n}"{a}>{t}</button>' for n, t, a in (
             ("go", "GO", ""), ("hold", "HOLD", ""), ("skip", "SKIP", ""), ("back", "BACK", ""), ("stop", "STOP", "")))
         body = (f'<div>{buttons}</div><div><span id="current-cue">…</span><span id="countdown"></span> '
-                '<span id="phase"></span></div><div id="next-cue"></div><div id="queued"></div><div id="said"></div>')
+                '<span id="phase"></span></div><div id="next-cue"></div><div id="queued"></div><div id="said"></div>'
+                '<div class="links"><a href="./" target="_blank">dancer display</a> · '
+                '<a href="lighting" target="_blank">lighting</a></div>')
         script = _PANEL_RENDER + _script("no answer from the show (was the kernel restarted?)") + _PANEL_SCRIPT
     return (f'<!doctype html><html><head><meta charset="utf-8"><title>breathless show control</title>'
             f'<style>{_PANEL_STYLE}</style></head><body>{body}<script>{script}</script></body></html>')

@@ -280,8 +280,8 @@ class LiveShow:
     def widget(self) -> "Frame":
         """The runner panel: GO / HOLD / SKIP / STOP, current and next cue, countdown (answers while
         the kernel is busy: see the module doc)."""
-        return Frame(self.server.browser_url("control", via=self.via), height=190,
-                     text=lambda: _describe(self.status()))
+        return Frame(self.server.browser_url("control", via=self.via), height=210,
+                     text=lambda: _describe(self.status()), direct=self.server.browser_url("control", via="loopback"))
 
     def close(self):
         """Stop whatever plays (the arm comes to rest), then shut the servers and the robot."""
@@ -367,8 +367,8 @@ class Frame:
     """A cell output: an iframe of one of the control server's pages (live without the kernel), and a
     text line for plain-text front ends."""
 
-    def __init__(self, url: str, height: int, text):
-        self.url, self.height, self._text = url, height, text
+    def __init__(self, url: str, height: int, text, direct: str | None = None):
+        self.url, self.height, self._text, self.direct = url, height, text, direct
 
     def __repr__(self):
         return f"{self._text()}  ({self.url})"
@@ -376,8 +376,12 @@ class Frame:
     def _repr_html_(self):
         from html import escape
 
-        return (f'<iframe src="{escape(self.url)}" style="width:100%;height:{self.height}px;border:0" '
-                f'title="breathless-kit show control"></iframe>')
+        frame = (f'<iframe src="{escape(self.url)}" style="width:100%;height:{self.height}px;border:0" '
+                 f'title="breathless-kit show control"></iframe>')
+        if self.direct and self.direct != self.url:   # a way in if the Jupyter server does not proxy
+            frame += (f'<div style="font-size:80%">blank? open <a href="{escape(self.direct)}" target="_blank">'
+                      f'the panel directly</a> (this machine\'s browser)</div>')
+        return frame
 
 
 # -- Jupyter's stop button ------------------------------------------------------------------
