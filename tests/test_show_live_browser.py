@@ -88,6 +88,7 @@ def test_hold_while_the_kernel_is_busy_and_interrupt_stops(jupyterlab):
         dancer.wait_for_function("() => document.getElementById('phase').textContent === 'stopped'",
                                  timeout=5000)
         dancer.close()
-        print(f"HOLD clicked → arm at rest in {at_rest * 1e3:.0f} ms (kernel busy; shared machine); panel at {src[:40]}")
+        print(f"HOLD clicked → arm at rest in {at_rest * 1e3:.0f} ms (kernel busy; shared machine); "
+              f"panel at {src.split('?')[0]}")
     finally:
         nb.close()

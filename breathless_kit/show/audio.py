@@ -3,8 +3,9 @@
 In CI the mixer runs on SDL's dummy driver (``SDL_AUDIODRIVER=dummy``), so nothing
 needs a sound card. On a machine without one (:func:`has_sound_card`) the mixer runs on
 the dummy driver too, instead of letting ALSA print its "cannot find card" lines, and
-:func:`sound_note` says once, plainly, that music cues are logged but not heard. :meth:`Player.start` returns the measured offset between the cue's
-start and the moment the mixer reports the song playing; the runner logs it.
+:func:`sound_note` says once, plainly, that music cues are logged but not heard.
+:meth:`Player.start` returns the measured offset between the cue's start and the moment
+the mixer reports the song playing; the runner logs it.
 :func:`synth_song` writes the sample show's songs (nothing is downloaded).
 """
 from __future__ import annotations

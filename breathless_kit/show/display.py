@@ -155,7 +155,8 @@ for (const b of document.querySelectorAll('button[data-name]'))
 
 _PANEL_RENDER = """
 function render(s, cue) {
-  const ph = s.error ? 'error: ' + s.error : (s.phase === 'body' || s.phase === 'entry' ? s.phase : s.phase.toUpperCase());
+  const quiet = s.phase === 'body' || s.phase === 'entry';
+  const ph = s.error ? 'error: ' + s.error : (quiet ? s.phase : s.phase.toUpperCase());
   return {'current-cue': cue(s.current), 'next-cue': s.next ? 'next: ' + cue(s.next) : '',
           'countdown': s.current ? s.countdown : '', 'phase': ph,
           'queued': s.queued && s.queued.length ? 'queued: cue ' + s.queued.join(', ') : ''};
