@@ -1,8 +1,9 @@
 """The live-show notebook in real JupyterLab, in headless Chromium, driven as the operator drives it.
 
-While a cue plays and another cell keeps the kernel busy, HOLD clicked on the panel brings
-the simulated arm to rest within the hold ramp; GO continues; Jupyter's stop button stops
-the show, and the panel, the cue cell's line and the dancer display all say so.
+Jupyter's stop button while a cue plays (no cell running) stops the show. While a cue plays
+and another cell keeps the kernel busy, HOLD clicked on the panel brings the simulated arm
+to rest within the hold ramp; GO continues; the stop button stops the show, and the
+panel, the cue cell's line and the dancer display all say so.
 """
 import json
 import re
@@ -59,6 +60,13 @@ def test_hold_while_the_kernel_is_busy_and_interrupt_stops(jupyterlab):
 
         frame_text(nb, 2, "#line", "cue 2 Alarm · body")             # the cue cell's live line
         frame_text(nb, 1, "#current-cue", "2 Alarm")                # the panel
+        nb.interrupt()                                              # the stop button, no cell running
+        frame_text(nb, 1, "#phase", "STOPPED", timeout=5)
+        frame_text(nb, 2, "#line", "cue 2 Alarm · stopped", timeout=5)
+        assert state()["arm_speed"] == 0.0
+        nb.run_cell(2)                                              # the cue cell again: it plays
+        nb.wait_idle(30)
+        frame_text(nb, 2, "#line", "cue 2 Alarm · body")
         nb.run_cell(3)                                              # another cell keeps the kernel busy
         nb.wait_running(3)
         time.sleep(0.5)
