@@ -34,6 +34,7 @@ DEFAULT_RATE = 500.0
 """The controller's rate, Hz: motifs are sampled and streamed at it."""
 
 _TOP_FIELDS = {"name", "description", "duration", "facing", "tempo", "joints"}
+_MOTION_FIELDS = {"keyframes", "poses", "loop", "layers", "path"}  # see breathless_kit.keyframes / .paths
 _JOINT_FIELDS = {"offset", "terms"}
 _TERM_FIELDS = {"amp", "freq", "beats", "phase", "decay"}
 
@@ -75,10 +76,13 @@ class Motif:
     tempo: float | None = None
     source: str | None = None
     explicit: frozenset = field(default_factory=frozenset)  # joints the file names
+    motion: object = None  # keyframes or a path (breathless_kit.keyframes / .paths); terms are then layers
 
     # -- evaluation -------------------------------------------------------------
     def centre(self) -> np.ndarray:
         """The constant part of every joint, shape (6,): offsets plus facing on shoulder_pan."""
+        if self.motion is not None:
+            return self.motion.centre()
         c = np.array([self.joints[j].offset for j in JOINT_NAMES])
         c[0] += self.facing
         return c
@@ -97,7 +101,9 @@ class Motif:
         """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         out = np.zeros((t.size, 6))
-        if order == 0:
+        if self.motion is not None:
+            out += self.motion.derivative(t, order)
+        elif order == 0:
             out += self.centre()
         for i, j in enumerate(JOINT_NAMES):
             for term in self.joints[j].terms:
@@ -152,8 +158,9 @@ class Motif:
             for j, m in self.joints.items()
         }
         f, label = (self.facing, self.facing_label) if facing is None else parse_facing(facing)
+        motion = None if self.motion is None else self.motion.variant(speed, amp, f - self.facing)
         return dataclasses.replace(
-            self, joints=joints, facing=f, facing_label=label,
+            self, joints=joints, facing=f, facing_label=label, motion=motion,
             duration=float(duration) if duration is not None else self.duration / speed,
             tempo=None if self.tempo is None else self.tempo * speed,
             name=name or self.name)
@@ -210,7 +217,8 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
     p = _Problems(source)
     if not isinstance(data, dict):
         raise MotifError(f"{source}: expected a mapping with name, duration and joints, got {type(data).__name__}")
-    p.unknown(data, _TOP_FIELDS, "")
+    moving = "keyframes" in data or "path" in data
+    p.unknown(data, _TOP_FIELDS | (_MOTION_FIELDS if moving else {"layers", "keyframes", "path"}), "")
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
         p.add("name", f"expected a non-empty text, got {name!r}")
@@ -220,7 +228,9 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
         p.add("description", f"expected text, got {description!r}")
         description = ""
     duration = None
-    if "duration" not in data:
+    if "duration" not in data and moving:
+        pass  # keyframes and paths derive it
+    elif "duration" not in data:
         p.add("duration", "missing; give the length in seconds (e.g. duration: 32)")
     else:
         duration = p.number(data["duration"], "duration", positive=True)
@@ -234,6 +244,9 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
     if data.get("tempo") is not None:
         tempo = p.number(data["tempo"], "tempo", positive=True)
     joints_in = data.get("joints")
+    if moving:  # sinusoid terms add to the motion as layers (offsets 0)
+        joints_in = data.get("layers") if joints_in is None else joints_in
+        joints_in = {} if joints_in is None else joints_in
     if joints_in is None:
         joints_in = {}
         p.add("joints", f"missing; give at least one of {', '.join(JOINT_NAMES)}")
@@ -252,7 +265,7 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
             p.add(where, f"expected a mapping with offset and terms, got {jdata!r}")
             continue
         p.unknown(jdata, _JOINT_FIELDS, where)
-        offset = DEFAULT_OFFSETS[jname]
+        offset = 0.0 if moving else DEFAULT_OFFSETS[jname]
         if "offset" in jdata:
             offset = p.number(jdata["offset"], f"{where}.offset")
         terms_in = jdata.get("terms") or []
@@ -294,14 +307,20 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
                 if term.decay < 0 and -term.decay * duration > 20:
                     p.add(f"joints.{jname}.terms[{k}].decay",
                           f"grows by e^{-term.decay * duration:.0f} over {duration:g} s; use a decay closer to 0")
+    motion = None
+    if moving and not p.items:
+        from .keyframes import parse_motion
+
+        motion = parse_motion(p, data, tempo=tempo, duration=duration, facing=facing)
+        duration = motion.duration if motion is not None else duration
     if p.items:
         raise MotifError("\n".join(p.items))
     explicit = frozenset(joints)
     for j in JOINT_NAMES:
-        joints.setdefault(j, JointMotion(offset=DEFAULT_OFFSETS[j]))
+        joints.setdefault(j, JointMotion(offset=0.0 if moving else DEFAULT_OFFSETS[j]))
     return Motif(name=name.strip(), duration=duration, joints={j: joints[j] for j in JOINT_NAMES},
                  facing=facing, facing_label=facing_label, description=description.strip(),
-                 tempo=tempo, source=source, explicit=explicit)
+                 tempo=tempo, source=source, explicit=explicit, motion=motion)
 
 
 def load_motif(path) -> Motif:
@@ -360,6 +379,8 @@ def motif_to_dict(motif: Motif, all_joints: bool = False) -> dict:
     data["facing"] = motif.facing_label if motif.facing_label else format_angle(motif.facing)
     if motif.tempo is not None:
         data["tempo"] = round(float(motif.tempo), 6)
+    if motif.motion is not None:
+        data.update(motif.motion.to_dict())
     joints = {}
     for j in JOINT_NAMES:
         if not all_joints and j not in motif.explicit:
@@ -377,7 +398,12 @@ def motif_to_dict(motif: Motif, all_joints: bool = False) -> dict:
                 d["decay"] = round(t.decay, 6)
             terms.append(d)
         joints[j] = {"offset": format_angle(m.offset), "terms": terms}
-    data["joints"] = joints
+        if motif.motion is not None:
+            joints[j] = {"terms": terms}
+    if motif.motion is None:
+        data["joints"] = joints
+    elif joints:
+        data["layers"] = joints
     return data
 
 

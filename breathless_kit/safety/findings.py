@@ -12,11 +12,11 @@ from dataclasses import asdict, dataclass, field
 from ..errors import UserError
 
 KINDS = ("position", "velocity", "acceleration", "jerk", "tcp_speed", "self_collision", "floor",
-         "stand", "dancer_zone", "discontinuity", "stale_samples")
+         "stand", "dancer_zone", "discontinuity", "stale_samples", "workspace", "singularity")
 
 UNITS = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²", "jerk": "rad/s³",
          "tcp_speed": "m/s", "self_collision": "m", "floor": "m", "stand": "m", "dancer_zone": "m",
-         "discontinuity": "rad", "stale_samples": "samples"}
+         "discontinuity": "rad", "stale_samples": "samples", "workspace": "m", "singularity": "1"}
 
 
 @dataclass(frozen=True)

@@ -109,6 +109,9 @@ def _moving_joints(motif, joints) -> list[str]:
 
 def hint_for(f, profile, stage, motif=None, recording=False, detail=None) -> str:
     """A one-line message: what, how much against which limit, when, and what to change."""
+    motion = getattr(motif, "motion", None)  # keyframes / paths name their keys and path
+    if motion is not None and motion.hint(f, profile):
+        return motion.hint(f, profile)
     unit = UNITS[f.kind]
     when = _span(f)
     k = f.kind

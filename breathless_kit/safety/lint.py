@@ -319,7 +319,13 @@ def lint(t, q, profile="stage", *, stage=None, start=None, recording=False, moti
 def lint_motif(motif, profile="stage", rate: float = 500.0, **kwargs) -> Report:
     """Lint a motif sampled at ``rate`` Hz, chunk by chunk (bounded memory); hints name its terms."""
     kwargs.setdefault("source", motif.source or motif.name)
-    return lint_chunks(motif.sample_chunks(rate, CHUNK), profile, motif=motif, **kwargs)
+    report = lint_chunks(motif.sample_chunks(rate, CHUNK), profile, motif=motif, **kwargs)
+    problems = getattr(getattr(motif, "motion", None), "problems", None)  # a path's reach and singularities
+    if problems is not None:
+        report.findings.extend(Finding(kind, None, None, a, b, value, limit, message)
+                               for kind, a, b, value, limit, message in problems())
+        report.findings.sort(key=lambda f: (f.t_start, f.kind, f.joint or "", f.links or ()))
+    return report
 
 
 __all__ = ["Linter", "lint", "lint_chunks", "lint_motif", "CHUNK"]

@@ -33,6 +33,10 @@ def peak_bounds(motif) -> dict[str, np.ndarray]:
             env = max(1.0, math.exp(-term.decay * motif.duration))
             for n, k in enumerate(QUANTITIES, start=1):
                 out[k][i] += abs(term.amp) * s**n * env
+    motion = getattr(motif, "motion", None)  # keyframes / paths: their sampled peaks, plus the layers
+    if motion is not None:
+        for n, k in enumerate(QUANTITIES):
+            out[k] += motion.peak_bounds()[n]
     return out
 
 
