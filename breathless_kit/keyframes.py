@@ -282,7 +282,7 @@ class KeyframeMotion:
             if i == 0 and self.loop:
                 prev_dep = self.keys[-1].t + self.keys[-1].hold
             span = max(arrive - prev_dep, 1e-9)
-            more = span * ((f.value / f.limit) ** (1.0 / order) - 1.0) * 1.02
+            more = span * (self._stretch(0.5 * (f.t_start + f.t_end), profile, f, order) - 1.0) * 1.02
             alt = " or ease: through" if key.ease == "smooth" and 0 < i < len(self.keys) - 1 else ""
             if key.ease == "step":
                 alt = "; a step cut needs that time before the key"
@@ -291,7 +291,31 @@ class KeyframeMotion:
         if f.kind == "position" and f.joint:
             return (f"{key.label}: {f.joint} reaches {f.value:.2f} rad, beyond ±{f.limit:.2f}: "
                     f"change {f.joint} in {key.label} or the keys around it")
+        if f.links:
+            a, b = f.links
+            return (f"{key.label}: {a} comes within {f.value:.3f} m of {b.replace('_', ' ')} at "
+                    f"t={f.t_start:.2f}–{f.t_end:.2f} s (need {f.limit:.3f} m): change the pose of {key.label} "
+                    "or of the keys around it")
+        if f.kind == "tcp_speed":
+            return (f"{key.label}: the TCP reaches {f.value:.2f} m/s (limit {f.limit:.2f}) arriving by t={key.t:.1f}: "
+                    "give the key more time")
         return None
+
+    def _stretch(self, t: float, profile, f, order: int) -> float:
+        """How much longer the segment at t must be for velocity, acceleration and jerk to fit."""
+        from .safety.profiles import get_profile
+
+        factor = (f.value / f.limit) ** (1.0 / order)
+        try:
+            prof = get_profile(profile if profile is not None else "stage")
+        except Exception:  # an unknown profile object: the finding's own measure
+            return factor
+        b = self.curve.breaks
+        k = int(np.clip(np.searchsorted(b, t, side="right") - 1, 0, b.size - 2))
+        piece = Piecewise(b[k:k + 2], self.curve.coef[k:k + 1]).peaks(256)
+        for n, lim in enumerate((prof.velocity, prof.acceleration, prof.jerk)):
+            factor = max(factor, float(np.max((piece[n] / lim) ** (1.0 / (n + 1)))))
+        return factor
 
     # -- saving -----------------------------------------------------------------------
     def to_dict(self) -> dict:

@@ -1,0 +1,180 @@
+"""Keyframe motifs: exact keys, eases, holds, loops, TCP keys, findings that name the key, saving."""
+import math
+
+import numpy as np
+import pytest
+import yaml
+from scipy.interpolate import BPoly
+
+from breathless_kit import ik, ur5e
+from breathless_kit.errors import MotifError
+from breathless_kit.keyframes import step_seconds
+from breathless_kit.motif import dump_motif, parse_motif
+from breathless_kit.safety import get_profile, lint_motif
+from breathless_kit.safety.readout import peak_bounds
+
+BASE = """
+name: k
+facing: audience
+tempo: 60
+poses:
+  reach: {shoulder_lift: -1.3, elbow: 1.3}
+keyframes:
+  - {t: 0}
+  - {t: 3, pose: reach, hold: 1}
+  - {t: 6, joints: {elbow: 1.6, wrist_1: -1.3}, ease: through}
+  - {beat: 9, joints: {elbow: 1.9, wrist_1: -1.0}, ease: through}
+  - {t: 12, joints: {shoulder_lift: -1.9}}
+"""
+
+
+def motif(text=BASE, **over):
+    data = yaml.safe_load(text)
+    data.update(over)
+    return parse_motif(data, source="test.yaml")
+
+
+def key_poses(m):
+    return np.array([k.q for k in m.motion.keys]), m.motion.key_times()
+
+
+def test_motion_passes_exactly_through_every_key_and_left_out_joints_hold():
+    m = motif()
+    q, t = key_poses(m)
+    np.testing.assert_allclose(m.positions(t), q, atol=1e-12)
+    home = ur5e.HOME
+    assert q[0] == pytest.approx(home)                       # first key: default pose (facing on pan)
+    assert q[2][1] == pytest.approx(-1.3) and q[2][0] == pytest.approx(math.pi)  # held from the named pose
+    assert q[3][3] == pytest.approx(-1.0) and m.motion.keys[3].t == pytest.approx(9.0)   # beat 9 at 60 BPM
+    # the hold keeps the pose
+    np.testing.assert_allclose(m.positions(np.linspace(3, 4, 20)), np.tile(q[1], (20, 1)), atol=1e-12)
+
+
+def test_smooth_keys_have_zero_velocity_and_acceleration_through_keys_keep_moving():
+    m = motif()
+    _, t = key_poses(m)
+    for i in (0, 1, 4):
+        for order in (1, 2):
+            assert np.abs(m.derivative([t[i]], order)).max() < 1e-12
+    v = m.derivative([t[2]], 1)[0]
+    assert abs(v[2]) > 0.05                                   # elbow passes key 2 at speed
+    for i in (2, 3):                                          # continuous velocity and acceleration
+        for order in (1, 2):
+            a, b = m.derivative([t[i] - 1e-7, t[i] + 1e-7], order)
+            assert np.abs(a - b).max() < 1e-4
+
+
+def test_a_second_implementation_gives_the_same_curve():
+    m = motif()
+    q, t = key_poses(m)
+    dep = t + np.array([k.hold for k in m.motion.keys])
+    vel = [m.derivative([x], 1)[0] for x in t]
+    # scipy's Bernstein-basis Hermite quintic over each moving segment, from the same end states
+    for i in range(len(t) - 1):
+        a, b = dep[i], t[i + 1]
+        for j in range(6):
+            bp = BPoly.from_derivatives([a, b], [[q[i][j], vel[i][j], 0], [q[i + 1][j], vel[i + 1][j], 0]])
+            tt = np.linspace(a, b, 50)
+            np.testing.assert_allclose(m.positions(tt)[:, j], bp(tt), atol=1e-10)
+
+
+def test_comfortable_keys_lint_clean_and_keep_jerk_within_the_profile():
+    m = motif()
+    assert lint_motif(m).findings == []
+    jerk = np.abs(m.derivative(np.linspace(0, m.duration, 20001), 3)).max(axis=0)
+    assert (jerk <= get_profile("stage").jerk).all()
+    assert (peak_bounds(m)["jerk"] >= 0.99 * jerk).all()     # the readout covers the motion
+
+
+def test_a_key_too_soon_gets_a_finding_that_names_it_and_its_advice_works():
+    text = BASE.replace("{t: 3, pose: reach, hold: 1}", "{t: 3, pose: reach, hold: 1}\n  - {t: 4.4, joints: {elbow: 2.3}}") \
+               .replace("{t: 6,", "{t: 7,")
+    m = motif(text)
+    hints = [f.hint for f in lint_motif(m).findings]
+    first = next(h for h in hints if h.startswith("keyframes[2]: elbow needs"))
+    assert "rad/s" in first and "to arrive by t=4.4" in first and "or ease: through" in first
+    more = float(first.split("give it ")[1].split(" s more")[0])
+    fixed = motif(text.replace("{t: 4.4,", f"{{t: {4.4 + more + 0.05:.2f},").replace("{t: 7,", "{t: 9,")
+                  .replace("{beat: 9,", "{beat: 11,").replace("{t: 12,", "{t: 14,"))
+    assert lint_motif(fixed).findings == []
+
+
+def test_step_is_the_shortest_safe_cut_arriving_on_time():
+    m = motif(BASE.replace("{t: 12, joints: {shoulder_lift: -1.9}}", "{t: 12, joints: {shoulder_lift: -1.9}, ease: step}"))
+    q, t = key_poses(m)
+    T = step_seconds(q[4] - q[3])
+    assert 0.3 < T < 3
+    np.testing.assert_allclose(m.positions([9.0, 11.9 - T]), [q[3], q[3]], atol=1e-12)   # holds, then cuts
+    assert np.abs(m.positions([12.0])[0] - q[4]).max() < 1e-12
+    assert lint_motif(m).findings == []
+
+
+def test_loop_returns_to_the_first_key_and_repeats_smoothly():
+    m = motif(loop=True, duration=16)
+    a, b = m.derivative([0.0, 16.0], 0)
+    np.testing.assert_allclose(a, b, atol=1e-12)
+    assert lint_motif(m).findings == []
+
+
+def test_tcp_keys_land_the_tool_where_written_and_turn_with_facing():
+    text = """
+name: t
+facing: audience
+keyframes:
+  - {t: 0, tcp: {xyz: [0.45, 0.1, 0.35], rpy: [180deg, 0, 90deg]}}
+  - {t: 4, tcp: {xyz: [0.35, -0.15, 0.5], rpy: [180deg, 0, 90deg]}, branch: {elbow: up}}
+"""
+    m = motif(text)
+    T = ur5e.fk(m.positions([0.0, 4.0]))
+    np.testing.assert_allclose(T[0], ik.pose([0.45, 0.1, 0.35], np.radians([180, 0, 90])), atol=1e-9)
+    np.testing.assert_allclose(T[1][:3, 3], [0.35, -0.15, 0.5], atol=1e-9)
+    assert ik.branch_of(m.positions([4.0])[0])[1] == "up"
+    turned = m.variant(facing="dancer")        # facing π/2: the base turns by −π/2
+    Tt = ur5e.fk(turned.positions([0.0]))[0]
+    np.testing.assert_allclose(Tt, ik.rot_z(-math.pi / 2) @ T[0], atol=1e-9)
+
+
+def test_layers_add_sinusoids_on_top():
+    m = motif(layers={"wrist_3": {"terms": [{"amp": 0.2, "freq": 0.5}]}})
+    plain = motif()
+    t = np.linspace(0, 12, 101)
+    d = m.positions(t) - plain.positions(t)
+    np.testing.assert_allclose(d[:, 5], 0.2 * np.cos(np.pi * t), atol=1e-12)
+    assert np.abs(d[:, :5]).max() == 0
+
+
+def test_saved_keyframe_motif_reads_back_the_same():
+    m = motif(loop=True, duration=16, layers={"wrist_3": {"terms": [{"amp": 0.1, "freq": 0.25}]}})
+    again = parse_motif(yaml.safe_load(dump_motif(m)))
+    t = np.linspace(0, 16, 401)
+    np.testing.assert_allclose(again.positions(t), m.positions(t), atol=1e-9)
+
+
+def test_variants_scale_time_and_amplitude():
+    m = motif()
+    fast = m.variant(speed=2.0)
+    t = np.linspace(0, 6, 50)
+    np.testing.assert_allclose(fast.positions(t), m.positions(2 * t), atol=1e-12)
+    small = m.variant(amp=0.5)
+    c = m.centre()
+    np.testing.assert_allclose(small.positions(t) - c, 0.5 * (m.positions(t) - c), atol=1e-12)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"keyframes": [{"t": 0}, {"t": 2, "pose": "nope"}]}, "keyframes[1].pose: unknown pose 'nope'"),
+    ({"keyframes": [{"t": 2}, {"t": 1}]}, "keyframes[1].t: 1 s must come after"),
+    ({"keyframes": [{"beat": 2}], "tempo": None}, "keyframes[0].beat: needs a tempo"),
+    ({"keyframes": [{"t": 0, "tcp": {"xyz": [2, 0, 0]}}]}, "keyframes[0].tcp: [2.000, 0.000, 0.000] is out of"),
+    ({"keyframes": [{"t": 0, "ease": "bouncy"}]}, "keyframes[0].ease: expected one of smooth, through, step"),
+    ({"keyframes": [{"t": 0, "joints": {"knee": 1}}]}, "keyframes[0].joints.knee: unknown joint"),
+    ({"keyframes": [{"t": 0}, {"t": 3}], "loop": True}, "duration: missing; with loop: true"),
+    ({"keyframes": [{"t": 0}, {"t": 30}], "duration": 10}, "duration: 10 s ends before the last key"),
+    ({"keyframes": "soon"}, "keyframes: expected a list of keys"),
+])
+def test_bad_keyframes_name_the_key_and_the_fix(change, message):
+    data = yaml.safe_load(BASE)
+    data.update(change)
+    data = {k: v for k, v in data.items() if v is not None}
+    with pytest.raises(MotifError) as e:
+        parse_motif(data, source="bad.yaml")
+    assert f"bad.yaml: {message}" in str(e.value)
