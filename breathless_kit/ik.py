@@ -47,6 +47,9 @@ STATUS_NAMES = {UNREACHABLE: "unreachable", SHOULDER_SINGULAR: "shoulder singula
 SINGULAR_TOL = 1e-3
 """Distance to a singularity (m for the shoulder, sine of the angle otherwise) reported as singular."""
 
+CHUNK = 8192
+"""Poses per block inside :func:`ik` (keeps the working set in cache)."""
+
 SHOULDERS, ELBOWS, WRISTS = ("right", "left"), ("up", "down"), ("noflip", "flip")
 BRANCHES = tuple(itertools.product(SHOULDERS, ELBOWS, WRISTS))
 """The eight branches in the order of :func:`ik`'s solution axis: (shoulder, elbow, wrist)."""
@@ -100,7 +103,7 @@ def ik(T, q6_hint=None) -> IKResult:
     T : array-like, shape (..., 4, 4)
         ``base_T_tool0`` poses (metres).
     q6_hint : array-like, shape (...), optional
-        q6 to use where the wrist is singular (default 0).
+        q6 to use where the wrist is exactly singular (default 0).
 
     Returns
     -------
@@ -110,71 +113,96 @@ def ik(T, q6_hint=None) -> IKResult:
     if T.shape[-2:] != (4, 4):
         raise ValueError(f"poses must have shape (..., 4, 4), got {T.shape}")
     batch = T.shape[:-2]
-    R, p = T[..., :3, :3], T[..., :3, 3]
-    z6 = R[..., 2]
-    p5 = p - D6 * z6                                    # wrist centre (origin of frame 5)
-    r = np.hypot(p5[..., 0], p5[..., 1])
-    status = np.zeros(batch, dtype=np.int64)
-    status |= np.where(r < D4, UNREACHABLE, 0)
-    status |= np.where(np.abs(r - D4) < SINGULAR_TOL, SHOULDER_SINGULAR, 0)
-    phi = np.arctan2(p5[..., 1], p5[..., 0])
-    alpha = np.arccos(np.clip(D4 / np.maximum(r, 1e-300), -1.0, 1.0))
-    # Shoulder: q1 = phi + pi/2 -/+ alpha; "right" (X > 0) is phi + pi/2 - alpha.
-    q1 = np.stack([phi + np.pi / 2 - alpha, phi + np.pi / 2 + alpha], axis=-1)     # (..., 2)
-    s1, c1 = np.sin(q1), np.cos(q1)
-    c5 = (p[..., None, 0] * s1 - p[..., None, 1] * c1 - D4) / D6
-    unreach5 = np.abs(c5) > 1 + 1e-12
+    T = T.reshape(-1, 4, 4)
+    n = T.shape[0]
+    if n > CHUNK:   # blocks that stay in cache
+        parts = [ik(T[i:i + CHUNK], None if q6_hint is None else
+                    np.broadcast_to(np.asarray(q6_hint, dtype=float), batch).reshape(-1)[i:i + CHUNK])
+                 for i in range(0, n, CHUNK)]
+        return IKResult(q=np.concatenate([x.q for x in parts]).reshape(batch + (8, 6)),
+                        valid=np.concatenate([x.valid for x in parts]).reshape(batch + (8,)),
+                        status=np.concatenate([x.status for x in parts]).reshape(batch))
+    # Branch axes lead, poses last (contiguous inner loops): (shoulder, wrist, n).
+    M = np.ascontiguousarray(T.transpose(1, 2, 0))
+    r00, r01, r02, px = M[0]
+    r10, r11, r12, py = M[1]
+    r20, r21, r22, pz = M[2]
+    # wrist centre (origin of frame 5) and the shoulder angle: r·sin(q1 − φ) = d4
+    p5x, p5y, p5z = px - D6 * r02, py - D6 * r12, pz - D6 * r22
+    r = np.hypot(p5x, p5y)
+    inside = r < D4
+    ca = D4 / np.maximum(r, D4)
+    sa = np.sqrt(np.maximum(0.0, 1.0 - ca * ca))
+    rr = np.maximum(r, 1e-300)
+    cphi, sphi = p5x / rr, p5y / rr
+    # q1 = φ + π/2 ∓ α ("right": −α): cos and sin by the angle-sum identities, no trig
+    sgn = np.array([[1.0], [-1.0]])
+    s1 = cphi * ca + sgn * (sphi * sa)                                        # (2, n)
+    c1 = sgn * (cphi * sa) - sphi * ca
+    q1 = np.arctan2(s1, c1)
+    # wrist_2: cos q5 = (p·z1 − d4)/d6
+    c5 = (px * s1 - py * c1 - D4) / D6
+    bad5 = np.abs(c5) > 1 + 1e-12
     c5 = np.clip(c5, -1.0, 1.0)
-    a5 = np.arccos(c5)
-    q5 = np.stack([-a5, a5], axis=-1)                                               # (..., 2 sh, 2 wr): noflip, flip
-    s5 = np.sin(q5)
-    wrist_sing = np.abs(s5) < SINGULAR_TOL
-    num = -(R[..., None, 0, 1] * s1 - R[..., None, 1, 1] * c1)
-    den = R[..., None, 0, 0] * s1 - R[..., None, 1, 0] * c1
-    sgn = np.where(s5 < 0, -1.0, 1.0)
-    q6 = np.arctan2(sgn * num[..., None], sgn * den[..., None])
-    hint = np.zeros(batch) if q6_hint is None else np.broadcast_to(np.asarray(q6_hint, dtype=float), batch)
-    q6 = np.where(np.abs(s5) < 1e-12, hint[..., None, None], q6)   # only q4 + q6 is defined there
-    s6, c6 = np.sin(q6), np.cos(q6)
-    x6, y6 = R[..., None, None, :, 0], R[..., None, None, :, 1]
-    # Origin of frame 4 and the x axis of frame 4, from the wrist angles.
-    o4 = p5[..., None, None, :] + D5 * (s6[..., None] * x6 + c6[..., None] * y6)
-    c5b = np.cos(q5)
-    x4 = c5b[..., None] * (c6[..., None] * x6 - s6[..., None] * y6) - s5[..., None] * z6[..., None, None, :]
-    S1, C1 = s1[..., None], c1[..., None]
-    X = C1 * o4[..., 0] + S1 * o4[..., 1]                # in frame 1: x1 = (c1, s1, 0), y1 = base z
-    Y = o4[..., 2] - D1
+    s5a = np.sqrt(1.0 - c5 * c5)                                              # |sin q5|
+    a5 = np.arctan2(s5a, c5)
+    # wrist_3 from the base's x, y axes seen in tool0; flip (+q5) and noflip (−q5) differ by π
+    num = r11 * c1 - r01 * s1
+    den = r00 * s1 - r10 * c1
+    h = np.hypot(num, den)
+    degenerate = h < 1e-12
+    hsafe = np.where(degenerate, 1.0, h)
+    s6f, c6f = num / hsafe, den / hsafe
+    if degenerate.any():
+        hint = np.zeros(n) if q6_hint is None else np.broadcast_to(np.asarray(q6_hint, dtype=float), batch).reshape(-1)
+        s6f = np.where(degenerate, np.sin(hint), s6f)
+        c6f = np.where(degenerate, np.cos(hint), c6f)
+    q6f = np.arctan2(s6f, c6f)
+    s6 = np.stack([-s6f, s6f], axis=1)                                        # (2 shoulder, 2 wrist, n)
+    c6 = np.stack([-c6f, c6f], axis=1)
+    q6 = np.stack([q6f - np.where(q6f > 0, np.pi, -np.pi), q6f], axis=1)
+    s5 = np.stack([-s5a, s5a], axis=1)
+    C5 = c5[:, None]
+    # origin and x axis of frame 4 from the wrist angles
+    o4x = p5x + D5 * (s6 * r00 + c6 * r01)
+    o4y = p5y + D5 * (s6 * r10 + c6 * r11)
+    o4z = p5z + D5 * (s6 * r20 + c6 * r21)
+    x4x = C5 * (c6 * r00 - s6 * r01) - s5 * r02
+    x4y = C5 * (c6 * r10 - s6 * r11) - s5 * r12
+    x4z = C5 * (c6 * r20 - s6 * r21) - s5 * r22
+    C1, S1 = c1[:, None], s1[:, None]
+    X = C1 * o4x + S1 * o4y                              # frame 1: x1 = (c1, s1, 0), y1 = base z
+    Y = o4z - D1
     c3 = (X * X + Y * Y - A2 * A2 - A3 * A3) / (2 * A2 * A3)
-    unreach3 = np.abs(c3) > 1 + 1e-12
-    elbow_sing = np.abs(np.sqrt(np.maximum(0.0, 1 - np.clip(c3, -1, 1) ** 2))) < SINGULAR_TOL
-    a3 = np.arccos(np.clip(c3, -1.0, 1.0))
-    # Elbow up when sin(q3)·X < 0.
-    sx = np.where(X >= 0, 1.0, -1.0)
-    q3 = np.stack([-sx * a3, sx * a3], axis=-1)                                     # (..., 2, 2, 2 el): up, down
-    s3, c3b = np.sin(q3), np.cos(q3)
-    Xe, Ye = X[..., None], Y[..., None]
-    q2 = np.arctan2(Ye, Xe) - np.arctan2(A3 * s3, A2 + A3 * c3b)
-    x4_1 = (C1 * x4[..., 0] + S1 * x4[..., 1])[..., None]
-    x4_2 = x4[..., 2][..., None]
-    q4 = np.arctan2(x4_2, x4_1) - q2 - q3
-    shape = batch + (2, 2, 2)
-    out = np.empty(shape + (6,))
-    out[..., 0] = np.broadcast_to(q1[..., :, None, None], shape)
-    out[..., 1] = q2
-    out[..., 2] = q3
-    out[..., 3] = q4
-    out[..., 4] = np.broadcast_to(q5[..., None], shape)
-    out[..., 5] = np.broadcast_to(q6[..., None], shape)
-    out = _wrap(out)
-    # order (shoulder, wrist, elbow) -> (shoulder, elbow, wrist)
-    out = np.swapaxes(out, -3, -2).reshape(batch + (8, 6))
-    valid = ~(np.broadcast_to((r < D4)[..., None, None, None], shape)
-              | np.broadcast_to(unreach5[..., None, None], shape) | np.broadcast_to(unreach3[..., None], shape))
-    valid = np.swapaxes(valid, -2, -1).reshape(batch + (8,))
+    bad3 = np.abs(c3) > 1 + 1e-12
+    c3 = np.clip(c3, -1.0, 1.0)
+    s3a = np.sqrt(1.0 - c3 * c3)
+    a3 = np.arctan2(s3a, c3)
+    phi234 = np.arctan2(x4z, C1 * x4x + S1 * x4y)
+    sxs3, sxa3 = np.copysign(s3a, X), np.copysign(a3, X)
+    out = np.empty((2, 2, 2, 6, n))                      # shoulder, elbow, wrist, joint, pose
+    out[:, :, :, 0] = q1[:, None, None]
+    k = A2 + A3 * c3
+    for e, sign in ((0, -1.0), (1, 1.0)):                # elbow up: sin(q3)·X < 0
+        s3, q3 = sign * sxs3, sign * sxa3
+        q2 = np.arctan2(Y * k - X * A3 * s3, X * k + Y * A3 * s3)
+        out[:, e, :, 1] = q2
+        out[:, e, :, 2] = q3
+        q4 = phi234 - q2 - q3
+        q4 -= 2 * np.pi * np.round(q4 / (2 * np.pi))
+        out[:, e, :, 3] = q4
+    out[:, :, :, 4] = np.stack([-a5, a5], axis=1)[:, None]
+    out[:, :, :, 5] = q6[:, None]
+    out = out.reshape(8, 6, n).transpose(2, 0, 1)
+    valid = ~(inside | bad5[:, None] | bad3)                                  # (2 shoulder, 2 wrist, n)
+    valid = np.broadcast_to(valid[:, None], (2, 2, 2, n)).reshape(8, n).T
+    status = np.where(inside, UNREACHABLE, 0)
+    status |= np.where(np.abs(r - D4) < SINGULAR_TOL, SHOULDER_SINGULAR, 0)
     status |= np.where(~valid.any(axis=-1), UNREACHABLE, 0)
-    status |= np.where(wrist_sing.any(axis=(-1, -2)), WRIST_SINGULAR, 0)
-    status |= np.where((elbow_sing & ~unreach3).any(axis=(-1, -2)), ELBOW_SINGULAR, 0)
-    return IKResult(q=out, valid=valid, status=status)
+    status |= np.where((s5a < SINGULAR_TOL).any(axis=0), WRIST_SINGULAR, 0)
+    status |= np.where(((s3a < SINGULAR_TOL) & ~bad3).any(axis=(0, 1)), ELBOW_SINGULAR, 0)
+    return IKResult(q=out.reshape(batch + (8, 6)), valid=valid.reshape(batch + (8,)),
+                    status=status.reshape(batch))
 
 
 def ik_branch(T, shoulder: str = "right", elbow: str = "up", wrist: str = "noflip", q6_hint=None):

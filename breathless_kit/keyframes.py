@@ -108,46 +108,39 @@ def step_seconds(dq, profile=STEP_PROFILE) -> float:
 
 
 class Piecewise:
-    """Joint motion as quintic pieces: ``breaks`` (S+1,) s, ``coef`` (S, 6 powers, 6 joints)."""
+    """Joint motion as quintic pieces: ``breaks`` (S+1,) s, ``coef`` (S, 6 powers, 6 joints) in the
+    unit time of each piece (s = τ/span). Evaluated by scipy's ``PPoly`` (compiled) in absolute time."""
 
     def __init__(self, breaks, coef):
+        from scipy.interpolate import PPoly
+
         self.breaks = np.asarray(breaks, dtype=float)
         self.coef = np.asarray(coef, dtype=float)
         self.span = np.diff(self.breaks)
-        # derivative coefficients per order, already divided by span**order
-        self._d = [self.coef]
-        c = self.coef
+        scale = self.span[:, None, None] ** np.arange(6)[None, :, None]
+        c = (self.coef / scale)[:, ::-1].transpose(1, 0, 2)          # (6 powers high→low, S, 6 joints)
+        self.pp = [PPoly(np.ascontiguousarray(c), self.breaks, extrapolate=False)]
         for _ in range(3):
-            n = c.shape[1]
-            c = c[:, 1:] * np.arange(1, n)[None, :, None]
-            self._d.append(c / self.span[:, None, None] ** len(self._d))
+            self.pp.append(self.pp[-1].derivative())
 
     def derivative(self, t, order: int = 0) -> np.ndarray:
         """Position (order 0) or its ``order``-th derivative at t (N,) → (N, 6); held outside."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         if order > 3:
             return np.zeros((t.size, 6))
-        k = np.clip(np.searchsorted(self.breaks, t, side="right") - 1, 0, self.span.size - 1)
-        s = np.clip((t - self.breaks[k]) / self.span[k], 0.0, 1.0)
-        c = self._d[order]
-        out = c[k, -1]
-        for p in range(c.shape[1] - 2, -1, -1):
-            out = out * s[:, None] + c[k, p]
+        lo, hi = self.breaks[0], self.breaks[-1]
+        out = self.pp[order](np.clip(t, lo, hi))
         if order > 0:
-            out = np.where(((t < self.breaks[0]) | (t > self.breaks[-1]))[:, None], 0.0, out)
+            outside = (t < lo) | (t > hi)
+            if outside.any():
+                out[outside] = 0.0
         return out
 
     def peaks(self, per_piece: int = 64) -> np.ndarray:
         """|velocity|, |acceleration|, |jerk| maxima (3, 6), from dense samples of every piece."""
         s = np.linspace(0, 1, per_piece)
-        out = np.zeros((3, 6))
-        for order in (1, 2, 3):
-            c = self._d[order]
-            val = np.zeros((c.shape[0], s.size, 6))
-            for p in range(c.shape[1] - 1, -1, -1):
-                val = val * s[None, :, None] + c[:, p][:, None, :]
-            out[order - 1] = np.abs(val).max(axis=(0, 1))
-        return out
+        t = (self.breaks[:-1, None] + self.span[:, None] * s[None, :]).ravel()
+        return np.stack([np.abs(self.derivative(t, k)).max(axis=0) for k in (1, 2, 3)])
 
 
 class KeyframeMotion:
