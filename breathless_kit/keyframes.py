@@ -535,6 +535,11 @@ def _spec(kd: dict) -> dict:
     return {k: kd[k] for k in ("t", "beat", "joints", "pose", "tcp", "branch", "hold", "ease") if k in kd}
 
 
+def _angle(x):
+    v = format_angle(float(x), 6)
+    return 0.0 if v == 0 else v
+
+
 def keys_to_motif_dict(name: str, times, poses_q, *, description: str = "", facing: float = 0.0,
                        ease: str = "smooth", loop: bool = False, duration: float | None = None) -> dict:
     """Plain motif data (for :func:`~breathless_kit.motif.parse_motif`) from key times and poses.
@@ -546,7 +551,7 @@ def keys_to_motif_dict(name: str, times, poses_q, *, description: str = "", faci
     for t, q in zip(times, np.asarray(poses_q, dtype=float)):
         rel = np.array(q, dtype=float)
         rel[0] -= facing
-        k = {"t": round(float(t), 3), "joints": {j: format_angle(float(v)) for j, v in zip(JOINT_NAMES, rel)}}
+        k = {"t": round(float(t), 3), "joints": {j: _angle(v) for j, v in zip(JOINT_NAMES, rel)}}
         if ease != "smooth":
             k["ease"] = ease
         keys.append(k)

@@ -420,7 +420,10 @@ def dump_motif(motif: Motif) -> str:
 
     _Dumper.add_representer(dict, _term_flow)
     header = f"# {motif.name}: {motif.description}\n" if motif.description else ""
-    header += "# θ(t) = offset [+ facing on shoulder_pan] + Σ amp·e^(−decay·t)·cos(2π·freq·t + phase)\n"
+    if motif.motion is None:
+        header += "# θ(t) = offset [+ facing on shoulder_pan] + Σ amp·e^(−decay·t)·cos(2π·freq·t + phase)\n"
+    else:  # keyframes / a path: see breathless_kit.keyframes and .paths
+        header += f"# {motif.motion.kind}: the motion passes through every key; layers add sinusoid terms\n"
     return header + yaml.dump(motif_to_dict(motif), Dumper=_Dumper, sort_keys=False,
                               allow_unicode=True, width=100)
 

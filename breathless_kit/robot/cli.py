@@ -26,8 +26,15 @@ def register(sub):
 
     p = sub.add_parser("teach", help="teach mode: record what the dancer shows the arm")
     _robot_args(p)
-    p.add_argument("--seconds", type=float, required=True, help="how long to record")
-    p.add_argument("-o", "--output", required=True, metavar="REC.txt", help="the recording (.txt)")
+    p.add_argument("--seconds", type=float, help="how long to record (not with --keyframes)")
+    p.add_argument("-o", "--output", required=True, metavar="REC.txt|MOTIF.yaml",
+                   help="the recording (.txt), or with --keyframes the keyframe motif (.yaml)")
+    p.add_argument("--keyframes", action="store_true",
+                   help="teach by posing: pose the arm, tap it at each pose; writes a keyframe motif")
+    p.add_argument("--keys", type=int, help="with --keyframes: stop after this many taps (default: until no tap)")
+    p.add_argument("--pose-seconds", type=float, default=6.0, help="with --keyframes: teach time per pose (6 s)")
+    p.add_argument("--tap-timeout", type=float, default=10.0,
+                   help="with --keyframes: wait this long for a tap; none ends the session (10 s)")
     p.set_defaults(func=_cmd_teach)
 
     p = sub.add_parser("replay", help="clean and lint a recording, then play it on the robot")
@@ -129,8 +136,14 @@ def _cmd_teach(args) -> int:
     from .connect import connect
     from .teach import record
 
+    if args.keyframes:
+        from .posing import teach_keys_cli
+
+        return teach_keys_cli(args)
     if Path(args.output).suffix.lower() != ".txt":
         raise UserError(f"-o {args.output}: recordings are saved as .txt (t and six joints per line)")
+    if args.seconds is None:
+        raise UserError("teach: give --seconds (how long to record), or --keyframes to teach by posing")
     _positive("--seconds", args.seconds)
     with connect(args.robot, profile=args.profile) as robot:
         if robot.name == "sim":

@@ -1,0 +1,159 @@
+"""Teach by posing: the dancer poses the compliant arm and taps it at each pose she wants.
+
+One key per round, through the :class:`~breathless_kit.robot.base.Robot` API only:
+
+1. teach mode for ``pose_seconds`` (``robot.teach``): she moves the arm into a pose;
+2. the arm holds still and watches for a tap (``robot.wait_for_tap``: the tap detector,
+   a firm push held still above the zeroed baseline) for up to ``tap_timeout`` s;
+3. a tap records a keyframe: the arm's pose and the controller time since the last tap
+   (the first key is at t = 0). No tap within the time-out — or ``keys`` taps — ends it.
+
+:func:`keys_to_motif` turns the taps into a keyframe motif that replays her sequence of
+poses in her timing, smoothed (``ease: smooth``, jerk-limited, at rest at each key) and
+retimed where her timing is faster than the profile allows (each gap at least the
+shortest safe rest-to-rest move, :func:`~breathless_kit.keyframes.step_seconds`); every
+retimed key is reported. A ``dancer`` (the simulated one:
+:class:`~breathless_kit.robot.posing_dancer.PosingDancer`, or the show's ``SimDancer``)
+is told ``before("teach", robot, s)`` and ``before("wait_for_tap", robot, s)`` each round.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import UserError
+
+POSE_SECONDS = 6.0
+"""Teach-mode time per pose, s."""
+TAP_TIMEOUT = 10.0
+"""How long the arm waits, holding the pose, for her tap; no tap ends the session."""
+
+
+@dataclass
+class PosingSession:
+    """The taps: ``times`` (K,) s since the first tap, ``poses`` (K, 6) rad, ``forces`` (K,) N."""
+
+    times: list = field(default_factory=list)
+    poses: list = field(default_factory=list)
+    forces: list = field(default_factory=list)
+    log: list = field(default_factory=list)
+
+    def __len__(self):
+        return len(self.times)
+
+
+def teach_keyframes(robot, keys: int | None = None, pose_seconds: float = POSE_SECONDS,
+                    tap_timeout: float = TAP_TIMEOUT, threshold: float = 20.0, dancer=None,
+                    on_key=None) -> PosingSession:
+    """Record keyframes by posing and tapping (see the module docstring); returns the session.
+
+    ``on_key(k, t, q)`` is called after each tap (a notebook's progress line).
+    """
+    if keys is not None and keys < 1:
+        raise UserError(f"keys must be at least 1, got {keys}")
+    for name, v in (("pose_seconds", pose_seconds), ("tap_timeout", tap_timeout)):
+        if not (np.isfinite(v) and v > 0):
+            raise UserError(f"{name} must be a positive number of seconds, got {v}")
+    s = PosingSession()
+    first = None
+    while keys is None or len(s) < keys:
+        if dancer is not None:
+            dancer.before("teach", robot, pose_seconds)
+        robot.teach(pose_seconds)
+        if dancer is not None:
+            dancer.before("wait_for_tap", robot, tap_timeout)
+        ev = robot.wait_for_tap(threshold=threshold, timeout=tap_timeout)
+        if ev is None:
+            s.log.append(f"no tap within {tap_timeout:g} s: posing ends with {len(s)} key(s)")
+            break
+        q = np.asarray(robot.state().q, dtype=float).copy()
+        first = ev.t if first is None else first
+        s.times.append(float(ev.t - first))
+        s.poses.append(q)
+        s.forces.append(float(ev.force))
+        s.log.append(f"key {len(s) - 1}: tap of {ev.force:.0f} N at t={ev.t - first:.2f} s")
+        if on_key is not None:
+            on_key(len(s) - 1, s.times[-1], q)
+    return s
+
+
+def retime(times, poses, profile="stage", margin: float = 1.0) -> tuple[np.ndarray, list[str]]:
+    """Key times (K,) s where each gap is at least the profile's shortest safe move (× margin).
+
+    Returns ``(times, notes)``; a note per key whose gap was stretched.
+    """
+    from ..keyframes import step_seconds
+
+    times = np.asarray(times, dtype=float)
+    poses = np.asarray(poses, dtype=float)
+    out = times.copy()
+    notes = []
+    for k in range(1, len(times)):
+        gap = times[k] - times[k - 1]
+        need = step_seconds(poses[k] - poses[k - 1], profile) * margin
+        new = max(gap, need)
+        if new > gap + 1e-9:
+            notes.append(f"keyframes[{k}]: {gap:.2f} s → {new:.2f} s (the {profile} profile's shortest smooth move)")
+        out[k] = out[k - 1] + new
+    return out, notes
+
+
+def keys_to_motif(session_or_times, poses=None, name: str = "posed", profile="stage", hold_end: float = 1.0,
+                  description: str = "keyframes taught by posing", facing="audience"):
+    """``(Motif, notes)``: her keys smoothed and retimed to the profile (see the module docstring)."""
+    from ..keyframes import keys_to_motif_dict
+    from ..motif import FACINGS, parse_motif
+
+    if isinstance(session_or_times, PosingSession):
+        times, poses = session_or_times.times, session_or_times.poses
+    else:
+        times = session_or_times
+    if not len(times):
+        raise UserError("no keys were tapped: pose the arm, then tap it firmly and hold still")
+    times, notes = retime(times, poses, profile)
+    f = FACINGS[facing] if isinstance(facing, str) else float(facing)
+    data = keys_to_motif_dict(name, times, poses, description=description, facing=f,
+                              duration=float(times[-1]) + hold_end)
+    if isinstance(facing, str):
+        data["facing"] = facing
+    return parse_motif(data, source=f"<{name}>"), notes
+
+
+def teach_keys_cli(args) -> int:
+    """``breathless teach --keyframes -o MOTIF.yaml``: pose, tap, save the motif, print its lint."""
+    import math
+    from pathlib import Path
+
+    from ..motif import save_motif
+    from ..safety import lint_motif
+    from .connect import connect
+
+    out = Path(args.output)
+    if out.suffix.lower() not in (".yaml", ".yml"):
+        raise UserError(f"-o {args.output}: a keyframe motif is saved as .yaml")
+    if args.seconds is not None:
+        raise UserError("teach --keyframes: the session ends when she stops tapping; use --keys or "
+                        "--tap-timeout instead of --seconds")
+    for flag, v in (("--pose-seconds", args.pose_seconds), ("--tap-timeout", args.tap_timeout)):
+        if not (math.isfinite(v) and v > 0):
+            raise UserError(f"{flag} must be a positive number of seconds, got {v:g}")
+    if args.keys is not None and args.keys < 1:
+        raise UserError(f"--keys must be at least 1, got {args.keys}")
+    with connect(args.robot, profile=args.profile) as robot:
+        dancer = None
+        if robot.name == "sim":
+            from .posing_dancer import PosingDancer
+
+            dancer = PosingDancer.demo()
+        session = teach_keyframes(robot, args.keys, args.pose_seconds, args.tap_timeout, dancer=dancer,
+                                  on_key=lambda k, t, q: print(f"key {k} at t={t:.2f} s", flush=True))
+    motif, notes = keys_to_motif(session, name=out.stem, profile=args.profile)
+    save_motif(motif, out)
+    report = lint_motif(motif, args.profile)
+    for n in notes:
+        print(f"retimed {n}")
+    print(f"{out}: {len(session)} keys, {motif.duration:.2f} s, taught on {args.robot}")
+    for f in report.findings:
+        print(f"  {f.hint}")
+    return 0 if report.ok else 1
