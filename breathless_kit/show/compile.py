@@ -40,7 +40,7 @@ RUN_LIMIT = 2
 PARK = HOME.copy()
 """Where the arm waits during a ``break``: the ready pose facing the audience, rad."""
 
-INTERACTIVE = ("teach", "force_hold", "tug_of_war", "wait_for_tap")
+INTERACTIVE = ("teach", "force_hold", "tug_of_war", "wait_for_tap", "teach_keys")
 
 FADE = 2.0
 """Seconds over which a cue's motif fades in from rest and out to rest (shorter cues: a quarter)."""

@@ -434,6 +434,8 @@ class Runner(CuePlayer):
         kind = cue.kind
         if kind in ("teach",):
             self._teach(plan)
+        elif kind == "teach_keys":
+            self._teach_keys(plan)
         elif kind in ("force_hold", "tug_of_war", "wait_for_tap"):
             self._interactive(plan)
         else:

@@ -160,6 +160,12 @@ class CuePlayer:
         self._tick()
         self._save()
 
+    def _teach_keys(self, plan):
+        """Pose and tap, then dance her keys: see :mod:`.teach_keys`."""
+        from . import teach_keys
+
+        teach_keys.run(self, plan)
+
     # teach: record, clean, lint, replay ------------------------------------------------
     def _rec_path(self, plan) -> Path:
         return self.state_path.with_name(f"{self.state_path.stem}.teach{plan.cue.index:03d}.npy")

@@ -27,7 +27,7 @@ from pathlib import Path
 from ..errors import UserError
 from ..motif import FACINGS, Motif, load_motif, motif_files, parse_facing
 
-BUILTINS = ("teach", "force_hold", "tug_of_war", "wait_for_tap", "still", "break")
+BUILTINS = ("teach", "force_hold", "tug_of_war", "wait_for_tap", "still", "break", "teach_keys")
 """Sections that are not motif files. ``still`` uses ``motifs/still.yaml`` when present."""
 
 MOTIF_ARGS = ("speed", "amp", "facing", "seconds")
@@ -38,6 +38,7 @@ BUILTIN_ARGS = {
     "wait_for_tap": ("seconds", "threshold"),  # seconds = time-out
     "still": ("seconds",),
     "break": ("seconds",),
+    "teach_keys": ("keys", "pose_seconds", "timeout"),   # pose + tap per key, then replay (show/teach_keys.py)
 }
 MUSIC_SUFFIXES = (".wav", ".ogg", ".mp3", ".flac")
 MATERIAL_COLUMNS = ("Name", "Motif", "Args")
@@ -105,13 +106,18 @@ class Cue:
         seconds = m.args.get("seconds")
         if m.motif == "teach":
             return 2 * (seconds or TEACH_SECONDS)
+        if m.motif == "teach_keys":
+            from .teach_keys import planned_seconds
+
+            return planned_seconds(m.args)
         return seconds if seconds is not None else 30.0
 
     @property
     def open_ended(self) -> bool:
         """True when the cue ends on the operator's GO (or a tap) instead of a duration."""
         m = self.material
-        return self.duration is None and m.loaded is None and "seconds" not in m.args and m.motif != "teach"
+        return (self.duration is None and m.loaded is None and "seconds" not in m.args
+                and m.motif not in ("teach", "teach_keys"))
 
 
 @dataclass
