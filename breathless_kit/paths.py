@@ -156,7 +156,7 @@ class PathMotion:
 
     # -- evaluation -------------------------------------------------------------------
     def positions(self, t) -> np.ndarray:
-        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
+        t = np.atleast_1d(np.asarray(t, dtype=float))   # the shape is periodic: defined beyond the ends too
         ref = self._reference(t)
         res = ik(self._frames(t), q6_hint=ref[:, 5])
         cand = unwrap_near(res.q, ref[:, None, :])

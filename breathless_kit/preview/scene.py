@@ -116,6 +116,19 @@ class StageScene:
         self.set_pose(np.asarray(q)[0])
         return int(resample(t, q, fps)[0].size)
 
+    def draw_tcp_path(self, q=None, points=None, name: str = "tcp_path", color: int = 0x2E86DE,
+                      max_points: int = 2000) -> int:
+        """Draw the tool's path as a line: from joint positions ``q`` (N, 6) rad through FK, or
+        ``points`` (N, 3) m in the robot's base frame. Returns the number of points drawn."""
+        g = import_meshcat().geometry
+        pts = ur5e.fk(np.asarray(q, dtype=float))[:, :3, 3] if points is None else np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2:
+            raise ValueError(f"a path needs (N ≥ 2, 3) points, got shape {pts.shape}")
+        pts = pts[np.unique(np.linspace(0, len(pts) - 1, min(len(pts), max_points)).astype(int))]
+        self.robot[name].set_object(g.Line(g.PointsGeometry(pts.T.astype(np.float32)),
+                                           g.LineBasicMaterial(color=color, linewidth=3)))
+        return int(len(pts))
+
     def publish(self, message: dict) -> None:
         """Send a ready meshcat message (e.g. :func:`animation_command`'s) to the viewer."""
         self.vis.window.send(_Lowered(message))
@@ -264,10 +277,14 @@ def stage_scene(stand_height: float | None = None, q=None, *, stage=None, live: 
     return scene
 
 
-def preview(t, q, path=None, *, stand_height: float | None = None, fps: float = DEFAULT_FPS, **options) -> StageScene:
-    """The stage with ``(t, q)`` animated (t (N,) s, q (N, 6) rad); saved to ``path`` if given."""
+def preview(t, q, path=None, *, stand_height: float | None = None, fps: float = DEFAULT_FPS,
+            tcp_path: bool = False, **options) -> StageScene:
+    """The stage with ``(t, q)`` animated (t (N,) s, q (N, 6) rad); saved to ``path`` if given.
+    ``tcp_path`` also draws the tool's path as a line (keyframe and path motifs)."""
     scene = stage_scene(stand_height, q=np.asarray(q)[0], **options)
     scene.animate(t, q, fps=fps)
+    if tcp_path:
+        scene.draw_tcp_path(q)
     if path is not None:
         scene.save(path)
     return scene
