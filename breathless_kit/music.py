@@ -106,7 +106,7 @@ def load_audio(path, sr: int | None = RATE) -> tuple[np.ndarray, int]:
 def _onset_envelope(y: np.ndarray, sr: int) -> np.ndarray:
     import librosa
 
-    return librosa.onset.onset_strength(y=y, sr=sr, hop_length=HOP, n_fft=1024, fmax=3000.0)
+    return librosa.onset.onset_strength(y=y, sr=sr, hop_length=HOP, n_fft=1024, n_mels=48, fmax=1500.0)
 
 
 def _tempogram(env: np.ndarray, sr: int, seconds: float) -> np.ndarray:
@@ -116,32 +116,69 @@ def _tempogram(env: np.ndarray, sr: int, seconds: float) -> np.ndarray:
     return librosa.feature.tempogram(onset_envelope=env, sr=sr, hop_length=HOP, win_length=win)
 
 
-def _pick_tempo(ac: np.ndarray, sr: int, strong: float = 0.8) -> float:
-    """The fastest tempo in :data:`BPM_RANGE` whose autocorrelation ``ac`` (over lags) is ≥ ``strong`` × the best.
-
-    A beat grid that is too slow leaves every other onset off the grid, which shows as a strong
-    periodicity at a faster tempo; the fastest strong one is the beat. Values are read between
-    integer lags (the larger of the two neighbours), so a tempo between two lags counts whole.
-    """
-    bpms = np.exp(np.linspace(np.log(BPM_RANGE[0]), np.log(BPM_RANGE[1]), 1200))
+def _peak_tempo(ac: np.ndarray, sr: int, centre: float = 120.0, octaves: float = 1.0) -> float:
+    """librosa's rule (the autocorrelation peak weighted by a log-normal prior around ``centre``),
+    read between integer lags: the larger of the two neighbours counts, so a tempo that falls between
+    two lags is not split in half. NaN when ``ac`` holds no periodicity."""
+    bpms = np.exp(np.linspace(np.log(BPM_RANGE[0] / 2), np.log(BPM_RANGE[1] * 2), 1600))
     lags = 60.0 * sr / HOP / bpms
-    lo, hi = np.floor(lags).astype(int), np.ceil(lags).astype(int)
-    hi = np.minimum(hi, len(ac) - 1)
-    lo = np.minimum(lo, len(ac) - 1)
+    lo = np.minimum(np.floor(lags).astype(int), len(ac) - 1)
+    hi = np.minimum(lo + 1, len(ac) - 1)
     val = np.maximum(ac[lo], ac[hi])
-    # local maxima over the grid, then the fastest that is strong enough
-    peak = np.r_[False, (val[1:-1] >= val[:-2]) & (val[1:-1] >= val[2:]), False]
-    best = val.max()
-    if not np.isfinite(best) or best <= 0:
+    if not np.any(val > 0):
         return float("nan")
-    ok = np.flatnonzero(peak & (val >= strong * best))
-    if not len(ok):
-        ok = np.array([int(np.argmax(val))])
-    i = ok[-1]
-    # within the peak's plateau (split lags), take the lag-weighted centre
+    score = np.log1p(1e6 * np.maximum(val, 0)) - 0.5 * (np.log2(bpms / centre) / octaves) ** 2
+    i = int(np.argmax(score))
+    # the centre of the peak's plateau (split lags), weighted by height
     j = np.flatnonzero(np.abs(np.log(bpms / bpms[i])) < 0.03)
-    w = val[j] ** 4
+    w = np.maximum(val[j], 0) ** 4 + 1e-12
     return float(np.exp(np.sum(w * np.log(bpms[j])) / np.sum(w)))
+
+
+def _strength(env: np.ndarray, times: np.ndarray, sr: int) -> np.ndarray:
+    """The onset envelope's peak within ±2 frames of each time."""
+    f = np.clip(np.round(np.asarray(times) * sr / HOP).astype(int), 0, len(env) - 1)
+    return np.max([env[np.clip(f + d, 0, len(env) - 1)] for d in range(-2, 3)], axis=0)
+
+
+def _track(env: np.ndarray, sr: int, bpm) -> np.ndarray:
+    import librosa
+
+    _, frames = librosa.beat.beat_track(onset_envelope=env, sr=sr, hop_length=HOP, bpm=bpm,
+                                        units="frames", tightness=400, trim=False)
+    return librosa.frames_to_time(frames, sr=sr, hop_length=HOP)
+
+
+def _metrical_level(env: np.ndarray, sr: int, bpm: float, up: float = 0.75, down: float = 0.6) -> float:
+    """Move ``bpm`` up or down by octaves (and up by three) to the level the strong onsets mark.
+
+    Up: when the points between the tracked beats are as strong as the beats (≥ ``level`` of
+    them), they are beats too (a 180 BPM click tracked at 90). Down: when every other beat is
+    much weaker than its neighbours, the weak ones are subdivisions (hi-hats on eighth notes
+    tracked as beats). Stays within :data:`BPM_RANGE`.
+    """
+    for _ in range(4):
+        beats = _track(env, sr, bpm)
+        if len(beats) < 4:
+            return bpm
+        on = np.median(_strength(env, beats, sr))
+        moved = False
+        for n in (2, 3):
+            if bpm * n <= BPM_RANGE[1]:
+                between = np.concatenate([beats[:-1] + (beats[1:] - beats[:-1]) * k / n for k in range(1, n)])
+                if np.median(_strength(env, between, sr)) >= up * on:
+                    bpm, moved = bpm * n, True
+                    break
+        if moved:
+            continue
+        if bpm / 2 >= BPM_RANGE[0]:
+            s = _strength(env, beats, sr)
+            even, odd = np.median(s[0::2]), np.median(s[1::2])
+            if min(even, odd) < down * max(even, odd):
+                bpm, moved = bpm / 2, True
+        if not moved:
+            return bpm
+    return bpm
 
 
 def _refine(y: np.ndarray, sr: int, beats: np.ndarray, reach: float = 0.025) -> np.ndarray:
@@ -169,6 +206,40 @@ def _refine(y: np.ndarray, sr: int, beats: np.ndarray, reach: float = 0.025) -> 
                 i -= 1
             out[k] = i * step / sr
     return out
+
+
+def _mend_ends(env: np.ndarray, sr: int, beats: np.ndarray, tol: float = 0.1) -> np.ndarray:
+    """Repair the two ends of a tracked beat sequence, where the dynamic programme is weakest.
+
+    Beats at an end whose interval strays more than ``tol`` from the four before it are dropped;
+    then the grid is extended, one local interval at a time, while an onset (≥ half the
+    median beat strength) lies within ``tol`` of the next expected beat.
+    """
+    if len(beats) < 6:
+        return beats
+    floor = 0.5 * np.median(_strength(env, beats, sr))
+    frame_t = np.arange(len(env)) * HOP / sr
+    b = list(beats)
+    for _ in range(2):  # the end, then (reversed) the start
+        while len(b) >= 6:
+            iv = np.abs(np.diff(b[-6:]))
+            if abs(iv[-1] - np.median(iv[:-1])) > tol * np.median(iv[:-1]):
+                b.pop()
+            else:
+                break
+        while True:
+            iv = np.median(np.abs(np.diff(b[-5:])))
+            sign = 1.0 if b[-1] > b[-2] else -1.0
+            want = b[-1] + sign * iv
+            near = np.flatnonzero(np.abs(frame_t - want) <= tol * iv)
+            if not len(near):
+                break
+            i = near[int(np.argmax(env[near]))]
+            if env[i] < floor:
+                break
+            b.append(float(frame_t[i]))
+        b.reverse()
+    return np.asarray(b)
 
 
 def _segments(beats: np.ndarray, tol: float = 0.04) -> list[tuple[float, float]]:
@@ -199,7 +270,65 @@ def _segments(beats: np.ndarray, tol: float = 0.04) -> list[tuple[float, float]]
     return merged
 
 
-def track_beats(song, *, strong: float = 0.8) -> BeatGrid:
+def _tempo_sections(env: np.ndarray, sr: int, window: float = 4.0, threshold: float = 0.7):
+    """Frame ranges ``[(a, z), ...]`` of steady tempo: cut where the 4 s tempogram before a frame
+    differs from the one after it (cosine similarity under ``threshold``); no section under 3 s."""
+    local = _tempogram(env, sr, window)
+    lag_max = int(60.0 * sr / HOP / BPM_RANGE[0] * 2.2)
+    col = local[1:lag_max]
+    col = col / (np.linalg.norm(col, axis=0, keepdims=True) + 1e-12)
+    half = int(window / 2 * sr / HOP)
+    n = col.shape[1]
+    cuts = []
+    if n > 4 * half:
+        idx = np.arange(half, n - half)
+        sim = np.sum(col[:, idx - half] * col[:, idx + half], axis=0)
+        min_len = int(3.0 * sr / HOP)
+        # a cut at the lowest point of every dip under ``threshold`` (the tempogram changes there)
+        low = sim < threshold
+        starts = np.flatnonzero(low & ~np.r_[False, low[:-1]])
+        ends = np.flatnonzero(low & ~np.r_[low[1:], False])
+        for a, z in zip(starts, ends):
+            c = int(idx[a + int(np.argmin(sim[a:z + 1]))])
+            if c > min_len and n - c > min_len and all(abs(c - k) > min_len for k in cuts):
+                cuts.append(c)
+    edges = [0] + sorted(cuts) + [len(env)]
+    return list(zip(edges[:-1], edges[1:]))
+
+
+def _track_section(env: np.ndarray, sr: int) -> np.ndarray | None:
+    """Beats (s from the section's start) of a section of steady tempo, or None when it has none."""
+    duration = len(env) * HOP / sr
+    if duration < 2.0 or env.max() <= 0:
+        return None
+    tg = _tempogram(env, sr, min(8.0, duration))
+    bpm = _peak_tempo(tg.mean(axis=1), sr)
+    if not np.isfinite(bpm):
+        return None
+    bpm = _metrical_level(env, sr, float(np.clip(bpm, *BPM_RANGE)))
+    beats = _track(env, sr, bpm)
+    if len(beats) >= 3:
+        s = _strength(env, beats, sr)
+        keep = np.flatnonzero(s >= 0.3 * np.median(s))
+        beats = beats[keep[0]:keep[-1] + 1] if len(keep) else beats[:0]
+    return beats if len(beats) >= 3 else None
+
+
+def _stitch(parts: list[np.ndarray]) -> np.ndarray:
+    """Join the sections' beats; where two overlap at a cut, a beat closer than 40 % of the local
+    interval to the previous one is the same beat, seen from both sides, and is kept once."""
+    out: list[float] = []
+    for part in parts:
+        for b in np.sort(part):
+            if out and len(out) >= 2 and b - out[-1] < 0.4 * (out[-1] - out[-2]):
+                continue
+            if out and b <= out[-1]:
+                continue
+            out.append(float(b))
+    return np.asarray(out)
+
+
+def track_beats(song) -> BeatGrid:
     """The beat grid of ``song``: a path (WAV/FLAC/OGG) or ``(y, sr)`` (mono float samples).
 
     Raises :class:`NoBeatError` (a :class:`UserError`) when there is no beat to find (silence,
@@ -227,26 +356,12 @@ def track_beats(song, *, strong: float = 0.8) -> BeatGrid:
     env = _onset_envelope(y, sr)
     if env.max() <= 0 or np.count_nonzero(env > 0.1 * env.max()) < 3:
         raise NoBeatError(f"{no_beat} without onsets); give it a song with a pulse, or drop sync:beat / beats")
-    tg = _tempogram(env, sr, min(8.0, duration))
-    bpm = _pick_tempo(tg.mean(axis=1), sr, strong)
-    if not np.isfinite(bpm):
-        raise NoBeatError(f"{no_beat} without a steady pulse); give it a song with a pulse")
-    # a per-frame tempo (local windows) where the song changes tempo, the global one otherwise
-    local = _tempogram(env, sr, min(4.0, duration))
-    step = max(1, local.shape[1] // 400)
-    frames = np.arange(0, local.shape[1], step)
-    per = np.array([_pick_tempo(local[:, i], sr, strong) for i in frames])
-    per = np.where(np.isfinite(per), per, bpm)
-    if np.max(np.abs(np.log2(per / bpm))) > 0.06:
-        from scipy.ndimage import median_filter
-
-        per = median_filter(per, size=max(1, int(4.0 * sr / HOP / step)) | 1, mode="nearest")
-        tempo_arg = np.interp(np.arange(local.shape[1]), frames, per)[: len(env)]
-    else:
-        tempo_arg = bpm
-    _, frames_b = librosa.beat.beat_track(onset_envelope=env, sr=sr, hop_length=HOP, bpm=tempo_arg,
-                                          units="frames", tightness=400)
-    beats = librosa.frames_to_time(frames_b, sr=sr, hop_length=HOP)
+    parts = []
+    for a, z in _tempo_sections(env, sr):
+        part = _track_section(env[a:z], sr)
+        if part is not None:
+            parts.append(_mend_ends(env, sr, part + a * HOP / sr))
+    beats = _stitch(parts)
     if len(beats) < 3:
         raise NoBeatError(f"{no_beat}: fewer than 3 beats); give it a song with a pulse")
     beats = _refine(y, sr, beats)

@@ -79,7 +79,7 @@ def synth_rhythm(tempo, seconds: float, kind: str = "click", rate: int = RATE, f
     """
     if kind not in ("click", "drums"):
         raise ValueError(f"kind is 'click' or 'drums', not {kind!r}")
-    beats = beat_times(tempo, seconds, first)
+    beats = beat_times(tempo, seconds - 0.1, first)  # every beat sounds whole
     y = np.zeros(int(round(seconds * rate)), dtype=np.float64)
     rng = np.random.default_rng(seed)
     if kind == "click":
