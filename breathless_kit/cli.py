@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "breathless_kit.robot.cli",
     "breathless_kit.robot.emulator.cli",
     "breathless_kit.show.cli",
+    "breathless_kit.music_cli",
 )
 
 

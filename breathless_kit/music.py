@@ -31,6 +31,7 @@ RATE = 22050          # librosa's usual analysis rate: enough for beats, half th
 HOP = 128             # 5.8 ms frames
 MAX_SECONDS = 3600.0  # longest song analysed (bounded memory: 1 h at 22 050 Hz float32 is 318 MB)
 BPM_RANGE = (50.0, 210.0)
+MIN_PULSE = 4.0      # onset strength (mean rise in dB per mel band) a beat must reach
 
 
 class NoBeatError(UserError):
@@ -211,7 +212,8 @@ def _refine(y: np.ndarray, sr: int, beats: np.ndarray, reach: float = 0.025) -> 
 def _mend_ends(env: np.ndarray, sr: int, beats: np.ndarray, tol: float = 0.1) -> np.ndarray:
     """Repair the two ends of a tracked beat sequence, where the dynamic programme is weakest.
 
-    Beats at an end whose interval strays more than ``tol`` from the four before it are dropped;
+    From the middle out, the first beat whose interval strays more than ``tol`` from the four
+    before it is cut with all beyond it;
     then the grid is extended, one local interval at a time, while an onset (≥ half the
     median beat strength) lies within ``tol`` of the next expected beat.
     """
@@ -221,11 +223,10 @@ def _mend_ends(env: np.ndarray, sr: int, beats: np.ndarray, tol: float = 0.1) ->
     frame_t = np.arange(len(env)) * HOP / sr
     b = list(beats)
     for _ in range(2):  # the end, then (reversed) the start
-        while len(b) >= 6:
-            iv = np.abs(np.diff(b[-6:]))
-            if abs(iv[-1] - np.median(iv[:-1])) > tol * np.median(iv[:-1]):
-                b.pop()
-            else:
+        for i in range(max(5, len(b) // 2), len(b)):  # walk out from the middle; cut where the grid strays
+            iv = np.median(np.abs(np.diff(b[i - 5:i])))
+            if abs(abs(b[i] - b[i - 1]) - iv) > tol * iv:
+                del b[i:]
                 break
         while True:
             iv = np.median(np.abs(np.diff(b[-5:])))
@@ -334,12 +335,12 @@ def track_beats(song) -> BeatGrid:
     Raises :class:`NoBeatError` (a :class:`UserError`) when there is no beat to find (silence,
     a held chord, under 2 s of audio).
     """
-    import librosa
-
     if isinstance(song, (str, Path)):
         y, sr = load_audio(song)
         name = str(song)
     else:
+        import librosa
+
         y, sr = song
         y = np.asarray(y, dtype=np.float32)
         if y.ndim == 2:
@@ -364,6 +365,12 @@ def track_beats(song) -> BeatGrid:
     beats = _stitch(parts)
     if len(beats) < 3:
         raise NoBeatError(f"{no_beat}: fewer than 3 beats); give it a song with a pulse")
+    # a pulse is onsets that stand out: at least MIN_PULSE (the envelope is a mean rise in dB per
+    # band, so the gain of the file does not matter) and three times the envelope's median
+    s = np.median(_strength(env, beats, sr))
+    if s < MIN_PULSE or s < 3.0 * np.median(env):
+        raise NoBeatError(f"{no_beat}: nothing rises above the sound more than {s:.1f} dB); "
+                          "give it a song with a pulse, or drop sync:beat / beats")
     beats = _refine(y, sr, beats)
     beats = np.unique(np.round(beats, 4))
     segs = _segments(beats)

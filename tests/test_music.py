@@ -1,0 +1,144 @@
+"""Beat tracking on audio the project synthesises (breathless_kit.show.drums): known tempi, known beats."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import wave
+
+import numpy as np
+import pytest
+
+from breathless_kit.cli import main
+from breathless_kit.errors import UserError
+from breathless_kit.music import NoBeatError, load_audio, track_beats
+from breathless_kit.show.audio import synth_song
+from breathless_kit.show.drums import RATE, beat_times, synth_rhythm, write_rhythm, write_wav
+
+
+def _assert_on_beats(grid, truth, tol=0.020):
+    """Every true beat found within ``tol`` s, and every reported beat is a true one."""
+    found = np.min(np.abs(truth[:, None] - grid.beats[None, :]), axis=1)
+    extra = np.min(np.abs(grid.beats[:, None] - truth[None, :]), axis=1)
+    assert found.max() <= tol, f"true beats missed: {truth[found > tol]}"
+    assert extra.max() <= tol, f"beats reported off the beat: {grid.beats[extra > tol]}"
+
+
+def test_synthesised_beats_sound_where_they_are_said_to():
+    # independent of the generator's bookkeeping: the first audible sample after silence is each beat
+    y, truth = synth_rhythm(97, 6.0, "click")
+    loud = np.abs(y) > 1e-3
+    onsets = np.flatnonzero(loud & ~np.r_[False, loud[:-1]]) / RATE
+    starts = onsets[np.r_[True, np.diff(onsets) > 0.1]]
+    np.testing.assert_allclose(starts, truth, atol=2e-4)
+    np.testing.assert_allclose(np.diff(truth), 60 / 97, atol=1e-12)
+    y2, _ = synth_rhythm(97, 6.0, "click")
+    assert np.array_equal(y, y2)  # deterministic, so are the drums (seeded noise)
+    d1, _ = synth_rhythm(97, 6.0, "drums")
+    d2, _ = synth_rhythm(97, 6.0, "drums")
+    assert np.array_equal(d1, d2)
+
+
+@pytest.mark.parametrize("kind", ["click", "drums"])
+@pytest.mark.parametrize("bpm", [60, 77, 90, 113, 120, 137, 150, 171, 180])
+def test_tempo_and_beats_of_a_steady_rhythm(kind, bpm):
+    y, truth = synth_rhythm(bpm, 9.0, kind, first=0.37)
+    grid = track_beats((y, RATE))
+    assert abs(grid.bpm - bpm) <= 1.0
+    _assert_on_beats(grid, truth)
+    assert len(grid.segments) == 1
+
+
+@pytest.mark.parametrize("kind,tempo", [("drums", [(0, 100), (8, 140)]), ("click", [(0, 150), (8, 90)]),
+                                        ("click", [(0, 120), (6, 80), (12, 130)])])
+def test_a_tempo_change(kind, tempo):
+    seconds = 18.0
+    y, truth = synth_rhythm(tempo, seconds, kind)
+    grid = track_beats((y, RATE))
+    _assert_on_beats(grid, truth)
+    assert len(grid.segments) == len(tempo)
+    for (start, bpm), (t_change, want) in zip(grid.segments, tempo):
+        assert abs(bpm - want) <= 1.0
+        # the segment starts at the first beat of the new tempo (or just before: its interval starts there)
+        first_new = truth[truth >= t_change][0]
+        assert t_change == 0 or abs(start - first_new) <= 60.0 / want + 0.02
+    # the main tempo is the one that holds most beats
+    counts = [np.count_nonzero((truth >= a) & (truth < b)) for a, b in
+              zip([t for t, _ in tempo], [t for t, _ in tempo[1:]] + [seconds])]
+    assert abs(grid.bpm - tempo[int(np.argmax(counts))][1]) <= 1.0
+
+
+def test_silence_and_a_held_chord_have_no_beat(tmp_path):
+    with pytest.raises(NoBeatError, match="no beat found"):
+        track_beats((np.zeros(RATE * 5, np.float32), RATE))
+    chord = synth_song(tmp_path / "chord.wav", seconds=6.0, seed="x")
+    with pytest.raises(NoBeatError, match=r"chord\.wav: no beat found"):
+        track_beats(chord)
+    with pytest.raises(NoBeatError, match="at least 2 s"):
+        track_beats((synth_rhythm(120, 1.5)[0], RATE))
+
+
+def test_load_audio_reads_a_stereo_44k_file_as_mono_22k(tmp_path):
+    rate = 44100
+    t = np.arange(int(1.5 * rate)) / rate
+    left, right = 0.5 * np.sin(2 * np.pi * 220 * t), 0.25 * np.sin(2 * np.pi * 220 * t)
+    path = tmp_path / "stereo.wav"
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(2)
+        w.setsampwidth(2)
+        w.setframerate(rate)
+        w.writeframes((np.column_stack([left, right]) * 32767).round().astype("<i2").tobytes())
+    y, sr = load_audio(path)
+    assert sr == 22050 and y.dtype == np.float32 and y.ndim == 1
+    assert abs(len(y) - 1.5 * 22050) <= 2
+    want = 0.375 * np.sin(2 * np.pi * 220 * np.arange(len(y)) / 22050)
+    assert np.max(np.abs(y[200:-200] - want[200:-200])) < 2e-3
+    y0, sr0 = load_audio(path, sr=None)
+    assert sr0 == rate and len(y0) == len(t)
+
+
+def test_bad_files_are_user_errors_naming_the_file(tmp_path):
+    with pytest.raises(UserError, match=r"nope\.wav: no such audio file"):
+        load_audio(tmp_path / "nope.wav")
+    (tmp_path / "text.wav").write_text("not audio")
+    with pytest.raises(UserError, match=r"text\.wav: not a readable audio file"):
+        load_audio(tmp_path / "text.wav")
+    write_wav(tmp_path / "empty.wav", np.zeros(0))
+    with pytest.raises(UserError, match="no samples"):
+        load_audio(tmp_path / "empty.wav")
+
+
+def test_tempo_cli_json_and_text(tmp_path, capsys):
+    song = tmp_path / "song.wav"
+    truth = write_rhythm(song, 128, 8.0, "drums")
+    out = subprocess.run([sys.executable, "-m", "breathless_kit.cli", "tempo", str(song), "--json"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert abs(data["bpm"] - 128) <= 1.0
+    assert np.max(np.abs(np.array(data["beats"]) - truth)) <= 0.020
+    assert main(["tempo", str(song)]) == 0
+    text = capsys.readouterr().out
+    assert "128.0 BPM" in text and f"{len(truth)} beats" in text
+
+
+@pytest.mark.parametrize("make", ["missing", "garbage", "silent"])
+def test_tempo_cli_bad_input_exits_2_without_traceback(tmp_path, make, capsys):
+    path = tmp_path / "x.wav"
+    if make == "garbage":
+        path.write_bytes(b"RIFF\x00\x00garbage")
+    elif make == "silent":
+        write_wav(path, np.zeros(RATE * 3))
+    assert main(["tempo", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "x.wav" in err and "Traceback" not in err
+    assert {"missing": "no such audio file", "garbage": "not a readable audio file",
+            "silent": "no beat found"}[make] in err
+
+
+def test_next_beat():
+    grid = track_beats((synth_rhythm(120, 6.0, "click")[0], RATE))
+    assert grid.next_beat(1.2) == pytest.approx(1.5, abs=0.02)
+    assert grid.next_beat(1.2, min_lead=0.5) == pytest.approx(2.0, abs=0.02)
+    assert grid.next_beat(100.0) is None
+    np.testing.assert_allclose(beat_times(120, 6.0 - 0.1, 0.5), np.arange(0.5, 5.9, 0.5))
