@@ -7,7 +7,8 @@ Semantics, exactly (the kit's one definition; everything else calls it)::
 
 Facing angles: back 0, dancer π/2, audience π, stage_left 3π/2. With ``tempo``
 (BPM) a term may give ``beats`` (beats per cycle) instead of ``freq``:
-``freq = tempo / 60 / beats``. A joint left out of the file holds its
+``freq = tempo / 60 / beats``; in a cue sheet such a motif follows the tempo of its cue's song
+unless ``tempo_fixed: true``. A joint left out of the file holds its
 :data:`DEFAULT_OFFSETS` value. Trajectories are ``(t, q)``: ``t`` shape ``(N,)`` in
 seconds, ``q`` shape ``(N, 6)`` in radians.
 """
@@ -33,7 +34,7 @@ DEFAULT_OFFSETS = dict(zip(JOINT_NAMES, [0.0, *HOME[1:]]))
 DEFAULT_RATE = 500.0
 """The controller's rate, Hz: motifs are sampled and streamed at it."""
 
-_TOP_FIELDS = {"name", "description", "duration", "facing", "tempo", "joints"}
+_TOP_FIELDS = {"name", "description", "duration", "facing", "tempo", "tempo_fixed", "joints"}
 _JOINT_FIELDS = {"offset", "terms"}
 _TERM_FIELDS = {"amp", "freq", "beats", "phase", "decay"}
 
@@ -75,6 +76,7 @@ class Motif:
     tempo: float | None = None
     source: str | None = None
     explicit: frozenset = field(default_factory=frozenset)  # joints the file names
+    tempo_fixed: bool = False  # keep ``tempo`` when a cue's song has another (see show.sync)
 
     # -- evaluation -------------------------------------------------------------
     def centre(self) -> np.ndarray:
@@ -233,6 +235,11 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
     tempo = None
     if data.get("tempo") is not None:
         tempo = p.number(data["tempo"], "tempo", positive=True)
+    tempo_fixed = data.get("tempo_fixed", False)
+    if not isinstance(tempo_fixed, bool):
+        p.add("tempo_fixed", f"true or false (true keeps this tempo when the cue's song has another), "
+              f"got {tempo_fixed!r}")
+        tempo_fixed = False
     joints_in = data.get("joints")
     if joints_in is None:
         joints_in = {}
@@ -301,7 +308,7 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
         joints.setdefault(j, JointMotion(offset=DEFAULT_OFFSETS[j]))
     return Motif(name=name.strip(), duration=duration, joints={j: joints[j] for j in JOINT_NAMES},
                  facing=facing, facing_label=facing_label, description=description.strip(),
-                 tempo=tempo, source=source, explicit=explicit)
+                 tempo=tempo, source=source, explicit=explicit, tempo_fixed=tempo_fixed)
 
 
 def load_motif(path) -> Motif:
@@ -360,6 +367,8 @@ def motif_to_dict(motif: Motif, all_joints: bool = False) -> dict:
     data["facing"] = motif.facing_label if motif.facing_label else format_angle(motif.facing)
     if motif.tempo is not None:
         data["tempo"] = round(float(motif.tempo), 6)
+        if motif.tempo_fixed:
+            data["tempo_fixed"] = True
     joints = {}
     for j in JOINT_NAMES:
         if not all_joints and j not in motif.explicit:

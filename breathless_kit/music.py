@@ -1,22 +1,28 @@
 """Tempo and beats of a song: load it, track its beats with librosa, hand back a beat grid.
 
 :func:`track_beats` returns a :class:`BeatGrid` (tempo in BPM, beat times in seconds, the
-song's duration, and the tempo segments when the tempo changes). It runs librosa's onset
-envelope and dynamic-programming beat tracker offline, with three choices of the kit's own
-on top, each there because the plain defaults miss the tests' tolerances:
+song's duration, and the tempo segments when the tempo changes). It runs offline on
+librosa's onset envelope, autocorrelation, tempogram and dynamic-programming beat tracker,
+with choices of the kit's own on top, each there because the plain defaults miss the
+tolerances the kit promises (tempo within 1 BPM, beats within 20 ms, 60–180 BPM):
 
-- the onset envelope is taken below 3 kHz at a 5.8 ms hop: the beat lives in the kick and
+- the onset envelope is taken below 1.5 kHz at a 5.8 ms hop: the beat lives in the kick and
   snare, while hi-hats on eighth notes pull a full-band envelope to double time;
-- the tempo is chosen from librosa's tempogram by the kit (the *fastest* strong periodicity
-  between 50 and 210 BPM, read between integer lags so a tempo that falls between two
-  lags is not split in half), then handed to librosa's beat tracker, per frame when the
-  tempo changes;
-- each tracked beat is moved onto the sharpest rise of the audio's envelope within 25 ms
-  (librosa's frames are coarser than the 20 ms the kit promises), and the tempo is
-  read from the beats themselves (a least-squares line through them), not from the lag grid.
+- the song is cut into sections of steady tempo where its 4 s tempogram changes shape, and
+  each section is tracked on its own (librosa's tracker holds one tempo);
+- a section's tempo is the autocorrelation peak (read between integer lags, so a tempo that
+  falls between two lags is not split in half), then moved by octaves to the *metrical
+  level* the strong onsets mark (:func:`_metrical_level`), then handed to librosa's beat
+  tracker;
+- the two ends of each section are mended (the tracker drifts there), each beat is moved onto
+  the sharpest rise of the audio's 1 ms envelope within 25 ms (librosa's frames are coarser
+  than the promise), and the tempo is read from the beats themselves (a least-squares line
+  through them), not from the lag grid.
 
-librosa imports slowly (numba), so it is imported inside the functions: ``import
-breathless_kit`` stays fast. Nothing is downloaded (librosa's example data is never used).
+A song without a pulse (silence, a held chord, under 2 s) raises :class:`NoBeatError`, a
+:class:`~breathless_kit.errors.UserError` saying "no beat found". librosa imports slowly
+(numba), so it is imported inside the functions: ``import breathless_kit`` stays fast.
+Nothing is downloaded (librosa's example data is never used).
 """
 from __future__ import annotations
 
@@ -110,11 +116,15 @@ def _onset_envelope(y: np.ndarray, sr: int) -> np.ndarray:
     return librosa.onset.onset_strength(y=y, sr=sr, hop_length=HOP, n_fft=1024, n_mels=48, fmax=1500.0)
 
 
-def _tempogram(env: np.ndarray, sr: int, seconds: float) -> np.ndarray:
+def _autocorrelation(env: np.ndarray, sr: int) -> np.ndarray:
+    """The onset envelope's autocorrelation over lags up to two periods of the slowest tempo
+    (librosa's, unbiased: each lag divided by its overlap), normalised to 1 at lag 0."""
     import librosa
 
-    win = int(round(seconds * sr / HOP))
-    return librosa.feature.tempogram(onset_envelope=env, sr=sr, hop_length=HOP, win_length=win)
+    n_lags = min(len(env) - 1, int(2 * 60.0 * sr / HOP / BPM_RANGE[0]) + 2)
+    ac = librosa.autocorrelate(env - env.mean(), max_size=n_lags + 1)
+    ac = ac / (len(env) - np.arange(len(ac)))
+    return ac / ac[0] if ac[0] > 0 else ac
 
 
 def _peak_tempo(ac: np.ndarray, sr: int, centre: float = 120.0, octaves: float = 1.0) -> float:
@@ -192,11 +202,11 @@ def _refine(y: np.ndarray, sr: int, beats: np.ndarray, reach: float = 0.025) -> 
     kernel = np.hanning(5)
     env = np.log1p(1000.0 * np.convolve(energy, kernel / kernel.sum(), mode="same"))
     rise = np.diff(env, prepend=env[0])
-    r = int(reach * 1000)
+    r = int(round(reach * sr / step))
     floor = np.median(np.abs(rise)) * 5 + 1e-9
     out = beats.copy()
     for k, b in enumerate(beats):
-        c = int(round(b * 1000))
+        c = int(round(b * sr / step))
         a, z = max(0, c - r), min(n, c + r + 1)
         if z - a < 3:
             continue
@@ -255,36 +265,43 @@ def _segments(beats: np.ndarray, tol: float = 0.04) -> list[tuple[float, float]]
                             and (k + 1 >= len(iv) or abs(iv[k + 1] - np.median(window)) > tol * np.median(window))):
             segs.append((start, k))
             start = k
-    out = []
+    def tempo(a, z):   # a least-squares line through beats a..z: the tempo over all of them
+        return 60.0 / np.polyfit(np.arange(z - a + 1), beats[a:z + 1], 1)[0]
+
+    segs = [(a, z) for a, z in segs if z > a]
+    merged = []   # neighbours that agree within 1 % are one tempo
     for a, z in segs:
-        t = beats[a:z + 1]
-        if len(t) >= 2:
-            slope = np.polyfit(np.arange(len(t)), t, 1)[0]
-            out.append((float(beats[a]), 60.0 / slope))
-    # merge neighbours that agree within 1 %
-    merged = []
-    for s, b in out:
-        if merged and abs(b - merged[-1][1]) < 0.01 * b:
-            continue
-        merged.append((s, b))
-    merged[0] = (0.0, merged[0][1])
-    return merged
+        if merged and abs(tempo(a, z) - tempo(*merged[-1])) < 0.01 * tempo(a, z):
+            merged[-1] = (merged[-1][0], z)
+        else:
+            merged.append((a, z))
+    if not merged:
+        return []
+    out = [(float(beats[a]), tempo(a, z)) for a, z in merged]
+    out[0] = (0.0, out[0][1])
+    return out
 
 
 def _tempo_sections(env: np.ndarray, sr: int, window: float = 4.0, threshold: float = 0.7):
     """Frame ranges ``[(a, z), ...]`` of steady tempo: cut where the 4 s tempogram before a frame
     differs from the one after it (cosine similarity under ``threshold``); no section under 3 s."""
-    local = _tempogram(env, sr, window)
-    lag_max = int(60.0 * sr / HOP / BPM_RANGE[0] * 2.2)
+    import librosa
+
+    k = 4   # at a quarter of the frame rate (23 ms): enough to see a tempo change, 4 × less work
+    env4 = env[: len(env) // k * k].reshape(-1, k).max(axis=1)
+    hop4 = HOP * k
+    local = librosa.feature.tempogram(onset_envelope=env4, sr=sr, hop_length=hop4,
+                                      win_length=int(round(window * sr / hop4)))
+    lag_max = int(60.0 * sr / hop4 / BPM_RANGE[0] * 2.2)
     col = local[1:lag_max]
     col = col / (np.linalg.norm(col, axis=0, keepdims=True) + 1e-12)
-    half = int(window / 2 * sr / HOP)
+    half = int(window / 2 * sr / hop4)
     n = col.shape[1]
     cuts = []
     if n > 4 * half:
         idx = np.arange(half, n - half)
         sim = np.sum(col[:, idx - half] * col[:, idx + half], axis=0)
-        min_len = int(3.0 * sr / HOP)
+        min_len = int(3.0 * sr / hop4)
         # a cut at the lowest point of every dip under ``threshold`` (the tempogram changes there)
         low = sim < threshold
         starts = np.flatnonzero(low & ~np.r_[False, low[:-1]])
@@ -293,7 +310,7 @@ def _tempo_sections(env: np.ndarray, sr: int, window: float = 4.0, threshold: fl
             c = int(idx[a + int(np.argmin(sim[a:z + 1]))])
             if c > min_len and n - c > min_len and all(abs(c - k) > min_len for k in cuts):
                 cuts.append(c)
-    edges = [0] + sorted(cuts) + [len(env)]
+    edges = [0] + sorted(c * k for c in cuts) + [len(env)]
     return list(zip(edges[:-1], edges[1:]))
 
 
@@ -302,8 +319,7 @@ def _track_section(env: np.ndarray, sr: int) -> np.ndarray | None:
     duration = len(env) * HOP / sr
     if duration < 2.0 or env.max() <= 0:
         return None
-    tg = _tempogram(env, sr, min(8.0, duration))
-    bpm = _peak_tempo(tg.mean(axis=1), sr)
+    bpm = _peak_tempo(_autocorrelation(env, sr), sr)
     if not np.isfinite(bpm):
         return None
     bpm = _metrical_level(env, sr, float(np.clip(bpm, *BPM_RANGE)))

@@ -142,3 +142,11 @@ def test_next_beat():
     assert grid.next_beat(1.2, min_lead=0.5) == pytest.approx(2.0, abs=0.02)
     assert grid.next_beat(100.0) is None
     np.testing.assert_allclose(beat_times(120, 6.0 - 0.1, 0.5), np.arange(0.5, 5.9, 0.5))
+
+
+def test_a_long_steady_song_does_not_drift():
+    # 40 s: a beat grid read off a coarse clock drifts late over a song (it did, by 10 ms after 16 s)
+    y, truth = synth_rhythm(113, 40.0, "drums")
+    grid = track_beats((y, RATE))
+    _assert_on_beats(grid, truth, tol=0.005)
+    assert abs(grid.bpm - 113) <= 0.05

@@ -26,6 +26,7 @@ from ..errors import UserError
 from ..motif import DEFAULT_RATE
 from ..ur5e import HOME
 from .sheet import CueSheet, load_sheet
+from .sync import follow_song, follows_song, song_grid, wants_sync
 
 LABOUR = frozenset({"stirring", "digging", "stacking", "hammering", "mopping", "wall_painting", "folding_laundry",
                     "lightbulb", "picture_frames", "warehouse", "bartender_shake", "bartender_pour"})
@@ -88,6 +89,7 @@ class CuePlan:
     body_duration: float      # seconds, a multiple of the 2 ms period
     q_start: np.ndarray
     q_end: np.ndarray
+    beat_grid: object = None  # the song's BeatGrid when the cue has sync:beat (show/sync.py)
 
     @property
     def end(self) -> float:
@@ -128,6 +130,7 @@ class CompiledShow:
     plans: list
     rate: float = DEFAULT_RATE
     findings: list = field(default_factory=list)
+    songs: dict = field(default_factory=dict)   # music path → (BeatGrid or None, why no beat), show/sync.py
 
     @property
     def duration(self) -> float:
@@ -167,7 +170,21 @@ class CompiledShow:
             "music": sum(1 for c in cues if c.music),
             "osc_cues": sum(1 for c in cues if c.osc),
             "kinds": {k: sum(1 for c in cues if c.kind == k) for k in sorted({c.kind for c in cues})},
+            "songs": self.song_tempi(),
         }
+
+    def song_tempi(self) -> list:
+        """Each cue's song with its tempo: ``{"cue", "file", "bpm", "beats", "tempo_changes"}`` (bpm None: no beat)."""
+        out = []
+        for p in self.plans:
+            if p.cue.music is None:
+                continue
+            grid, _ = self.songs.get(p.cue.music, (None, None))
+            out.append({"cue": p.cue.index + 1, "file": p.cue.music.name,
+                        "bpm": None if grid is None else round(float(grid.bpm), 1),
+                        "beats": 0 if grid is None else len(grid.beats),
+                        "tempo_changes": 0 if grid is None else max(0, len(grid.segments) - 1)})
+        return out
 
 
 def _hms(seconds: float) -> str:
@@ -207,7 +224,10 @@ def compile_show(sheet, profile="stage", start=None, rate=DEFAULT_RATE) -> Compi
     q = np.array(HOME if start is None else start, dtype=float)
     plans, t = [], 0.0
     transitions: dict = {}
+    songs = _song_grids(sheet)
     for cue in sheet.cues:
+        grid = songs[cue.music][0] if cue.music is not None else None
+        cue = follow_song(cue, grid)   # a motif in beats plays at its song's tempo (show/sync.py)
         m = cue.material.loaded
         if m is not None:
             target = m.centre()
@@ -222,13 +242,19 @@ def compile_show(sheet, profile="stage", start=None, rate=DEFAULT_RATE) -> Compi
         n = max(1, int(round(cue.planned * rate)))
         body_duration = n / rate
         plan = CuePlan(cue=cue, t0=t, entry=(et, eq), body_t0=t + et[-1], body_duration=body_duration,
-                       q_start=np.array(target), q_end=np.array(target))
+                       q_start=np.array(target), q_end=np.array(target),
+                       beat_grid=grid if wants_sync(cue) else None)
         plan.q_end = plan.body([body_duration])[0]  # = q_start: every cue ends at rest where it began
         plans.append(plan)
         t, q = plan.end, plan.q_end
-    show = CompiledShow(sheet=sheet, plans=plans, rate=rate)
+    show = CompiledShow(sheet=sheet, plans=plans, rate=rate, songs=songs)
     show.findings = show_findings(show)
     return show
+
+
+def _song_grids(sheet) -> dict:
+    """music path → ``(BeatGrid or None, why no beat)`` for every song of the sheet (show/sync.py)."""
+    return {c.music: song_grid(c.music) for c in sheet.cues if c.music is not None}
 
 
 # --- show-level checks ---------------------------------------------------------------
@@ -263,6 +289,7 @@ def show_findings(show: CompiledShow, run_limit: int = RUN_LIMIT) -> list:
                                    "pick another or leave Music empty", p.t0, p.end))
         else:
             songs[key] = c
+    out += beat_findings(show)
     labels = {"high_energy": "high-energy", "labour": "literal-labour"}
     for cat, label in labels.items():
         run = []
@@ -277,6 +304,27 @@ def show_findings(show: CompiledShow, run_limit: int = RUN_LIMIT) -> list:
                                        f"alternated them: move one or put a gesture, teach or break between",
                                        run[0].t0, run[-1].end))
             run = []
+    return out
+
+
+def beat_findings(show: CompiledShow) -> list:
+    """sync:beat on a song without a beat (an error); a motif in beats on one (a warning: own tempo)."""
+    out = []
+    for p in show.plans:
+        c = p.cue
+        if c.music is None:
+            continue
+        grid, problem = show.songs.get(c.music, (None, None))
+        if grid is not None:
+            continue
+        where = f"cue {c.index + 1} {c.label} (Sequence row {c.row})"
+        if wants_sync(c):
+            out.append(ShowFinding("beat_sync", "error", c.index, c.row,
+                                   f"{where} has sync:beat but {problem}", p.t0, p.end))
+        elif follows_song(c.material.loaded):
+            out.append(ShowFinding("song_tempo", "warning", c.index, c.row,
+                                   f"{where}: its motif counts in beats but {problem}; it keeps its own tempo "
+                                   f"({c.material.loaded.tempo:g} BPM)", p.t0, p.end))
     return out
 
 

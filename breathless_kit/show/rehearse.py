@@ -21,7 +21,11 @@ process's arm was left at (``arm_q`` of the crash entry in the log).
 The report (``--report R.json``)::
 
     {"cues_total", "cues_completed", "show_duration_s", "faults_injected", "faults_recovered",
-     "max_resume_jump_rad", "lint_violations", "log", ...}
+     "max_resume_jump_rad", "lint_violations", "log", "beat_sync_max_offset_ms", "beat_sync", ...}
+
+``beat_sync_max_offset_ms``: for the cues with ``sync:beat``, the largest offset between a beat of
+the song and the motion's matching phase, fitted to the samples actually commanded
+(:func:`breathless_kit.show.sync.beat_offsets`); ``beat_sync`` has it per cue.
 """
 from __future__ import annotations
 
@@ -195,7 +199,18 @@ def build_report(show, log_path, state_path, wall_s=None, runs=None) -> dict:
         "audio_offset_ms_max": max(audio) if audio else None,
         "lint_warnings": lint.get("warnings", []),
         "summary": show.summary(),
+        **_beat_sync_report(events),
     }
+
+
+def _beat_sync_report(events) -> dict:
+    """Synced cues (sync:beat): the largest offset between a song's beat and the motion's matching
+    phase, measured from the commanded samples (show/sync.py)."""
+    from .sync import sync_report
+
+    cues = sync_report(events)
+    offsets = [c["max_offset_ms"] for c in cues if c["max_offset_ms"] is not None]
+    return {"beat_sync": cues, "beat_sync_max_offset_ms": max(offsets) if offsets else None}
 
 
 # --- the simulated arm outlives the runner -------------------------------------------

@@ -31,6 +31,7 @@ from .compile import PARK, CompiledShow, lint_show, require_clean
 from .lighting import Lighting
 from .sections import CuePlayer, reentry, segments
 from .state import ShowLog, ShowState, load_state, pending_faults, read_log, save_state
+from .sync import BeatSync
 
 MAX_RETRIES = 6
 """Faults in a row on one cue before the runner gives up and stops the show."""
@@ -84,6 +85,7 @@ class Runner(CuePlayer):
         self.interrupt = threading.Event()
         self.state = ShowState()
         self._show_anchor = (0.0, 0.0)   # (show_time, robot timestamp) at the last sync
+        self.beat_probe = None           # a synced cue's recorder of the body's streams (show/sync.py)
         self._next_save = 0.0
         self._lock = threading.Lock()
         self.stopped = False
@@ -395,13 +397,14 @@ class Runner(CuePlayer):
             self.log.write("cue_start", cue=cue.index, label=cue.label, kind=cue.kind, row=cue.row,
                            planned_s=round(plan.body_duration, 3), show_time=round(s.show_time, 3))
             self._start_media(cue)
+        sync = BeatSync(self, plan, fresh_start)   # sync:beat (show/sync.py); inactive for other cues
         self._check_commands()
         # the entry: a safe transition from wherever the arm is to where the cue continues
         target = self._target(plan, s.position)
         before = self.robot.state()
         self._set(phase="entry")
         try:
-            stats = self.robot.move_to(target)
+            stats = sync.entry(target)   # = self.robot.move_to(target), slowed to arrive on a beat for sync:beat
         except UserError as e:
             from ..robot.base import RobotFault
             if isinstance(e, RobotFault) or self.auto:
@@ -438,6 +441,7 @@ class Runner(CuePlayer):
             self._interactive(plan)
         else:
             self._stream_body(plan)
+        sync.finish()   # logs beat_sync: the measured offset between the song's beats and the motion
         self.log.write("cue_end", cue=cue.index, label=cue.label, completed=True, reason="done",
                        show_time=round(s.show_time, 3))
         return self._after_body(plan)

@@ -81,6 +81,7 @@ class CuePlayer:
             try:
                 r = self.audio.start(cue.music, cue_started=started)
                 self.log.write("audio", cue=cue.index, **r)
+                self._audio_delay_s = (r.get("offset_ms") or 0.0) / 1000.0 if r.get("playing") else 0.0  # sync.py
             except Exception as e:  # noqa: BLE001 - a sound problem never stops the show
                 self.log.write("audio_error", cue=cue.index, file=str(cue.music), message=str(e))
         if cue.osc:
@@ -134,6 +135,8 @@ class CuePlayer:
     def _played(self, t, offset, stats, t0_show):
         """After a stream (complete, stopped or faulted): position and show time from what was sent."""
         sent = getattr(stats, "samples_sent", 0) or 0
+        if getattr(self, "beat_probe", None) is not None:   # a sync:beat cue measures what was sent
+            self.beat_probe(t0_show, t, offset, stats)
         with self._lock:
             if sent:
                 self.state.position = float(t[min(sent, len(t)) - 1] + offset)

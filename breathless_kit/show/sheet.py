@@ -5,7 +5,7 @@ Two tabs:
 - **Material** — ``Name, Motif, Args``: a named variant of a motif file in ``motifs/``
   or of a built-in section (:data:`BUILTINS`); ``Args`` is ``key:value,key:value`` or
   ``None`` (``speed:1.2`` scales time, ``amp:0.8`` amplitude, ``facing:dancer``,
-  ``seconds:6``).
+  ``seconds:6``, ``sync:beat`` starts the motion on a beat of the cue's song).
 - **Sequence** — ``Material, Duration, Music, Lighting, Notes``: the running order.
   ``Duration`` in seconds (``90``, ``1:30`` or ``1:00:00``; empty = until the operator's
   GO or a tap), ``Music`` an audio file next to the sheet (optional), ``Lighting`` free
@@ -30,7 +30,7 @@ from ..motif import FACINGS, Motif, load_motif, motif_files, parse_facing
 BUILTINS = ("teach", "force_hold", "tug_of_war", "wait_for_tap", "still", "break")
 """Sections that are not motif files. ``still`` uses ``motifs/still.yaml`` when present."""
 
-MOTIF_ARGS = ("speed", "amp", "facing", "seconds")
+MOTIF_ARGS = ("speed", "amp", "facing", "seconds", "sync")
 BUILTIN_ARGS = {
     "teach": ("seconds",),            # seconds recorded, then replayed
     "force_hold": ("seconds", "damping"),
@@ -380,6 +380,13 @@ def _materials(source, rows, library, folder, problem, problems) -> dict:
                 except ValueError:
                     problem("Material", n, "Args", f"facing:{value} is not one of {', '.join(FACINGS)} or an angle")
                     ok = False
+            elif key == "sync":   # sync:beat — the motion starts on a beat of the cue's song (show/sync.py)
+                if value != "beat":
+                    problem("Material", n, "Args", f"sync:{value}: the one sync is sync:beat (the motion starts "
+                            "on the next beat of the cue's song)")
+                    ok = False
+                else:
+                    args[key] = value
             else:
                 try:
                     x = float(value)
@@ -445,6 +452,10 @@ def _sequence(source, rows, materials, base, problem, problems, failed=frozenset
             if not music.is_file():
                 problem("Sequence", n, "Music", f"{raw!r}: no such file next to the sheet ({base})")
                 continue
+        if music is None and material.args.get("sync") == "beat":
+            problem("Sequence", n, "Music", f"empty, but {name!r} has sync:beat; give the cue a song, or drop "
+                    "sync:beat from its Args")
+            continue
         try:
             lighting, osc = parse_lighting(_cell(values, cols["Lighting"]))
         except ValueError as e:

@@ -1,0 +1,337 @@
+"""Motion on the beat: tempo from the song, motion started on a beat, and the offset measured.
+
+- **Tempo from the song** (:func:`follow_song`): a cue whose motif counts in beats (sinusoid
+  terms with ``beats``; any motif that says ``uses_beats`` and offers ``with_tempo(bpm)``, as
+  keyframe motifs with ``beat:`` keys do) and that has music plays at the song's tempo (times
+  the cue's ``speed``), unless the motif says ``tempo_fixed: true``. Its length is rounded to
+  whole beats, so a cue that repeats the motif stays on the grid.
+- **sync:beat** (:class:`BeatSync`, used by the runner): the motion starts on the first beat
+  after GO that the entry transition can reach; the transition is planned, then slowed
+  (time-scaled, so every limit it met still holds) to arrive on that beat
+  (:func:`arrival`, :func:`stretch`).
+- **The measured offset** (:func:`beat_offsets`): from the samples actually commanded during
+  the cue's body and the controller clock they were sent on, the time at which the
+  motion really started is fitted window by window; the largest distance between a beat of
+  the song and the motion's matching phase (its start plus a whole number of its own beats)
+  is what the rehearsal reports.
+
+Song time is show time (the controller's clock) minus the show time the song started at,
+plus the mixer's measured start delay when there is one.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+CACHE_VERSION = 1
+"""Bumped when the beat tracker changes, so cached grids are computed again."""
+
+_grids: dict = {}
+
+
+# --- tempo from the song --------------------------------------------------------------
+
+def uses_beats(motif) -> bool:
+    """True when ``motif`` counts in beats of its tempo (sinusoid ``beats`` terms, ``beat:`` keys)."""
+    if motif is None:
+        return False
+    if getattr(motif, "uses_beats", False):
+        return True
+    return any(t.beats is not None for m in motif.joints.values() for t in m.terms)
+
+
+def retempo(motif, bpm: float):
+    """``motif`` played at ``bpm``: its beat-timed parts rescaled, the rest untouched.
+
+    Sinusoid terms given in beats get ``freq × bpm / tempo``; a motif with its own
+    ``with_tempo(bpm)`` (keyframes with ``beat:`` keys) does it itself. The duration is rounded
+    to a whole number of beats (at least one)."""
+    hook = getattr(motif, "with_tempo", None)
+    beat = 60.0 / bpm
+    duration = max(1, round(motif.duration / beat)) * beat
+    if callable(hook):
+        out = hook(bpm)
+        return dataclasses.replace(out, duration=duration) if abs(out.duration - duration) > 1e-9 else out
+    k = bpm / motif.tempo
+    joints = {j: dataclasses.replace(m, terms=tuple(dataclasses.replace(t, freq=t.freq * k) if t.beats is not None
+                                                      else t for t in m.terms))
+              for j, m in motif.joints.items()}
+    return dataclasses.replace(motif, joints=joints, tempo=float(bpm), duration=duration)
+
+
+def follows_song(motif) -> bool:
+    """True when a cue with music should play ``motif`` at the song's tempo."""
+    return uses_beats(motif) and getattr(motif, "tempo", None) is not None and not getattr(motif, "tempo_fixed", False)
+
+
+def follow_song(cue, grid):
+    """The cue with its motif at the song's tempo × its speed (the cue itself when it does not follow)."""
+    m = cue.material.loaded
+    if grid is None or not follows_song(m):
+        return cue
+    bpm = grid.bpm * float(cue.material.args.get("speed", 1.0))
+    material = dataclasses.replace(cue.material, loaded=retempo(m, bpm))
+    return dataclasses.replace(cue, material=material)
+
+
+def wants_sync(cue) -> bool:
+    return cue.material.args.get("sync") == "beat"
+
+
+# --- beat grids of songs (cached) -----------------------------------------------------
+
+def cache_folder() -> Path:
+    """Where beat grids are kept: ``$BREATHLESS_CACHE/beats`` or ``~/.cache/breathless-kit/beats``."""
+    root = os.environ.get("BREATHLESS_CACHE") or Path.home() / ".cache" / "breathless-kit"
+    return Path(root) / "beats"
+
+
+def _digest(path: Path) -> str:
+    h = hashlib.sha256(f"v{CACHE_VERSION}|".encode())
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()[:32]
+
+
+def song_grid(path):
+    """``(grid, problem)``: the song's :class:`~breathless_kit.music.BeatGrid` (None when it has no
+    beat) and the reason (None when it has one). Computed once per file content, kept on disk."""
+    from ..errors import UserError
+    from ..music import BeatGrid, track_beats
+
+    path = Path(path)
+    key = _digest(path)
+    if key in _grids:
+        return _grids[key]
+    file = cache_folder() / f"{key}.json"
+    try:
+        data = json.loads(file.read_text())
+        if data.get("problem"):
+            result = (None, data["problem"])
+        else:
+            result = (BeatGrid(bpm=data["bpm"], beats=np.asarray(data["beats"], float), duration=data["duration"],
+                               segments=[(s["start"], s["bpm"]) for s in data["segments"]], source=str(path)), None)
+        _grids[key] = result
+        return result
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    try:
+        grid = track_beats(path)
+        result, data = (grid, None), grid.to_json()
+    except UserError as e:
+        result, data = (None, str(e)), {"problem": str(e)}
+    _grids[key] = result
+    try:
+        file.parent.mkdir(parents=True, exist_ok=True)
+        tmp = file.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(data))
+        os.replace(tmp, file)
+    except OSError:
+        pass   # a read-only home: the grid is computed again next time
+    return result
+
+
+# --- sync:beat: arriving on a beat ----------------------------------------------------
+
+def arrival(beats, song_now: float, transition_s: float, dt: float = 0.002):
+    """``(beat, duration)``: the song time of the first beat the motion can start on and how long
+    the entry (transition, then stillness) must last to start it there; None when no beat is left.
+
+    The entry's first sample goes out one period after ``song_now`` and the body's first sample one
+    period after the entry's last, so the entry lasts ``beat − song_now − 2·dt`` and at least
+    ``transition_s`` (it is only ever slowed down)."""
+    beats = np.asarray(beats, dtype=float)
+    i = int(np.searchsorted(beats, song_now + transition_s + 2 * dt - 1e-9))
+    if i >= len(beats):
+        return None
+    beat = float(beats[i])
+    return beat, max(transition_s, beat - song_now - 2 * dt)
+
+
+def stretch(t, q, duration: float, rate: float = 500.0):
+    """A rest-to-rest trajectory ``(t, q)`` time-scaled to last ``duration`` s (≥ its own), on the
+    ``rate`` grid. Slower by k: velocity ÷ k, acceleration ÷ k², jerk ÷ k³. One sample: held still."""
+    t = np.asarray(t, dtype=float)
+    q = np.asarray(q, dtype=float).reshape(-1, 6)
+    n = int(round(duration * rate))
+    tn = np.arange(n + 1) / rate
+    if len(t) < 2 or t[-1] <= 0:
+        return tn, np.repeat(q[-1:], n + 1, axis=0)
+    src = tn * (t[-1] / tn[-1]) if n > 0 else tn
+    return tn, np.column_stack([np.interp(src, t, q[:, j]) for j in range(6)])
+
+
+# --- measuring: the motion's phase against the song's beats ---------------------------
+
+def fit_start(ts, q, body, guess: float, beat: float, step: float = 0.002) -> float:
+    """The song time at which the motion ``body`` (a function of its own time, shape (N, 6))
+    started, fitted to commanded samples ``q`` (N, 6) sent at song times ``ts`` (N,).
+
+    Least squares over shifts within half a beat of ``guess``, coarse then fine, then a parabola
+    through the best three."""
+    ts = np.asarray(ts, float)
+    q = np.asarray(q, float)
+
+    def cost(shifts):
+        tau = (ts[None, :] - shifts[:, None]).ravel()
+        model = body(np.clip(tau, 0.0, None)).reshape(len(shifts), len(ts), 6)
+        return np.sum((model - q[None]) ** 2, axis=(1, 2))
+
+    centre, half = guess, beat / 2
+    for h in (step, step / 20):
+        shifts = centre + np.arange(-half, half + h / 2, h)
+        c = cost(shifts)
+        i = int(np.argmin(c))
+        centre, half = shifts[i], 2 * h
+    shifts = centre + np.array([-1.0, 0.0, 1.0]) * (step / 20)
+    c = cost(shifts)
+    denom = c[0] - 2 * c[1] + c[2]
+    return float(centre + (0.5 * (c[0] - c[2]) / denom * (step / 20) if denom > 0 else 0.0))
+
+
+def beat_offsets(ts, q, body, guess: float, motion_bpm: float, song_beats, window: float = 4.0) -> dict:
+    """Offsets (s) between the song's beats and the motion's matching phase, from what was commanded.
+
+    ``ts`` (N,) song times the samples ``q`` (N, 6) were sent at; ``body`` the motion as a function of
+    its own time; ``guess`` where it should have started; ``motion_bpm`` its own tempo. The start is
+    fitted in windows of ``window`` s (half overlapping); each song beat inside the commanded span is
+    compared with the nearest of start + k·(60/motion_bpm) of the window centred nearest to it.
+    Returns ``{"beats", "max_offset_s", "mean_offset_s", "start_s", "offsets_s"}``."""
+    ts = np.asarray(ts, float)
+    q = np.asarray(q, float)
+    beat = 60.0 / motion_bpm
+    song_beats = np.asarray(song_beats, float)
+    if len(ts) < 10:
+        return {"beats": 0, "max_offset_s": None, "mean_offset_s": None, "start_s": None, "offsets_s": []}
+    start = fit_start(ts[::5], q[::5], body, guess, beat)
+    window = max(window, 4 * beat)
+    centres, starts = [], []
+    c = ts[0] + window / 2
+    while True:
+        sel = (ts >= c - window / 2) & (ts <= c + window / 2)
+        if np.count_nonzero(sel) >= 10 and np.ptp(q[sel], axis=0).max() > 1e-4:
+            centres.append(c)
+            starts.append(fit_start(ts[sel][::2], q[sel][::2], body, start, beat))
+        if c + window / 2 >= ts[-1]:
+            break
+        c += window / 2
+    if not centres:
+        centres, starts = [float(np.mean(ts))], [start]
+    centres, starts = np.asarray(centres), np.asarray(starts)
+    inside = song_beats[(song_beats >= ts[0]) & (song_beats <= ts[-1])]
+    s = starts[np.argmin(np.abs(inside[:, None] - centres[None, :]), axis=1)] if len(inside) else np.zeros(0)
+    off = (inside - s + beat / 2) % beat - beat / 2
+    return {"beats": int(len(inside)), "max_offset_s": float(np.max(np.abs(off))) if len(off) else None,
+            "mean_offset_s": float(np.mean(off)) if len(off) else None, "start_s": start,
+            "offsets_s": [round(float(x), 5) for x in off]}
+
+
+# --- the runner's hook ----------------------------------------------------------------
+
+class BeatSync:
+    """One cue's beat sync inside :class:`~breathless_kit.show.runner.Runner` (inactive unless the
+    cue has ``sync:beat``, a song with a beat and starts fresh: a resumed cue is not re-synced).
+
+    The runner calls it at three points: created just after the cue's music started,
+    :meth:`entry` instead of ``robot.move_to`` and :meth:`finish` after the body; while active,
+    the runner's streams hand it what they sent (``runner.beat_probe``)."""
+
+    def __init__(self, runner, plan, fresh_start: bool):
+        self.runner, self.plan = runner, plan
+        self.grid = getattr(plan, "beat_grid", None)
+        self.active = bool(fresh_start and self.grid is not None and wants_sync(plan.cue))
+        self.samples: list = []
+        self.planned = None
+        runner.beat_probe = self.record if self.active else None   # a faulted attempt's probe is dropped too
+        if not self.active:
+            return
+        runner._tick()
+        delay = getattr(runner, "_audio_delay_s", 0.0) if plan.cue.music is not None else 0.0
+        self.song_t0 = runner.state.show_time + float(delay or 0.0)
+
+    def __bool__(self):
+        return self.active
+
+    def song_now(self) -> float:
+        self.runner._tick()
+        return self.runner.state.show_time - self.song_t0
+
+    def entry(self, target):
+        """The entry transition, slowed to arrive so that the body starts on a beat."""
+        from .compile import plan_transition
+
+        r = self.runner
+        robot = r.robot
+        if not self.active:
+            return robot.move_to(target)
+        rate = r.show.rate
+        here = getattr(robot, "_start_q", None)
+        q_from = np.asarray(here() if callable(here) else robot.state().q, dtype=float)
+        t, q = plan_transition(q_from, target, r.profile, rate)
+        now = self.song_now()
+        found = arrival(self.grid.beats, now, float(t[-1]), 1.0 / rate)
+        if found is None:
+            r.log.write("beat_sync", cue=self.plan.cue.index, synced=False,
+                        message="no beat left in the song after the transition; started without sync")
+            self.active = False
+            r.beat_probe = None
+            return robot.move_to(target)
+        beat, duration = found
+        self.planned = beat
+        ts, qs = stretch(t, q, duration, rate)
+        r.log.write("beat_entry", cue=self.plan.cue.index, song_time=round(now, 4), beat=round(beat, 4),
+                    transition_s=round(float(t[-1]), 4), entry_s=round(duration, 4))
+        if len(ts) < 2:
+            return robot.move_to(target)
+        return robot.play(ts, qs, stop=r.interrupt)
+
+    def record(self, t0_show, t, offset, stats):
+        """A body stream ended: keep the samples it sent and the song times they went out at."""
+        sent = getattr(stats, "samples_sent", 0) or 0
+        q_sent = getattr(stats, "q_sent", None)
+        if not sent or q_sent is None:
+            return
+        dt = 1.0 / self.runner.show.rate
+        song = t0_show - self.song_t0 + (np.arange(sent) + 1) * dt
+        self.samples.append((song, np.asarray(q_sent)[:sent], float(t[0] + offset)))
+
+    def finish(self):
+        """After the body: log the measured offsets (``beat_sync`` in the show log)."""
+        r = self.runner
+        if not self.active:
+            return None
+        r.beat_probe = None
+        self.active = False
+        cue = self.plan.cue
+        m = cue.material.loaded
+        if not self.samples or m is None or not m.tempo:
+            r.log.write("beat_sync", cue=cue.index, synced=True, beats=0, max_offset_ms=None,
+                        message="no commanded samples to measure")
+            return None
+        ts = np.concatenate([s for s, _, _ in self.samples])
+        q = np.concatenate([x for _, x, _ in self.samples])
+        first_song, _, first_pos = self.samples[0]
+        guess = float(first_song[0] - first_pos)
+        res = beat_offsets(ts, q, self.plan.body, guess, float(m.tempo), self.grid.beats)
+        event = {"cue": cue.index, "label": cue.label, "synced": True, "song": cue.music.name if cue.music else "",
+                 "song_bpm": round(float(self.grid.bpm), 3), "motion_bpm": round(float(m.tempo), 3),
+                 "planned_beat_s": None if self.planned is None else round(self.planned, 4),
+                 "measured_start_s": None if res["start_s"] is None else round(res["start_s"], 4),
+                 "beats": res["beats"],
+                 "max_offset_ms": None if res["max_offset_s"] is None else round(1000 * res["max_offset_s"], 2),
+                 "mean_offset_ms": None if res["mean_offset_s"] is None else round(1000 * res["mean_offset_s"], 2)}
+        r.log.write("beat_sync", **event)
+        return event
+
+
+def sync_report(events) -> list:
+    """The rehearsal report's lines for synced cues, from the show log's ``beat_sync`` entries."""
+    return [{k: e.get(k) for k in ("cue", "label", "song", "song_bpm", "motion_bpm", "beats", "max_offset_ms",
+                                   "mean_offset_ms")}
+            for e in events if e.get("event") == "beat_sync" and e.get("synced")]
