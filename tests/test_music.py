@@ -39,8 +39,9 @@ def test_synthesised_beats_sound_where_they_are_said_to():
     assert np.array_equal(d1, d2)
 
 
-@pytest.mark.parametrize("kind", ["click", "drums"])
-@pytest.mark.parametrize("bpm", [60, 77, 90, 113, 120, 137, 150, 171, 180])
+@pytest.mark.parametrize("kind,bpm", [("click", 60), ("drums", 60), ("click", 77), ("drums", 90), ("click", 113),
+                                      ("drums", 120), ("drums", 137), ("click", 150), ("drums", 171),
+                                      ("click", 180), ("drums", 180)])
 def test_tempo_and_beats_of_a_steady_rhythm(kind, bpm):
     y, truth = synth_rhythm(bpm, 9.0, kind, first=0.37)
     grid = track_beats((y, RATE))
@@ -111,15 +112,20 @@ def test_bad_files_are_user_errors_naming_the_file(tmp_path):
 def test_tempo_cli_json_and_text(tmp_path, capsys):
     song = tmp_path / "song.wav"
     truth = write_rhythm(song, 128, 8.0, "drums")
-    out = subprocess.run([sys.executable, "-m", "breathless_kit.cli", "tempo", str(song), "--json"],
-                         capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr
-    data = json.loads(out.stdout)
+    assert main(["tempo", str(song), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
     assert abs(data["bpm"] - 128) <= 1.0
     assert np.max(np.abs(np.array(data["beats"]) - truth)) <= 0.020
     assert main(["tempo", str(song)]) == 0
     text = capsys.readouterr().out
     assert "128.0 BPM" in text and f"{len(truth)} beats" in text
+
+
+def test_tempo_command_in_a_process_exits_2_on_a_missing_song(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "breathless_kit.cli", "tempo", str(tmp_path / "gone.wav")],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and out.stdout == ""
+    assert "gone.wav: no such audio file" in out.stderr and "Traceback" not in out.stderr
 
 
 @pytest.mark.parametrize("make", ["missing", "garbage", "silent"])

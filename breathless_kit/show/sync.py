@@ -106,10 +106,10 @@ def song_grid(path):
     from ..music import BeatGrid, track_beats
 
     path = Path(path)
-    key = _digest(path)
+    file = cache_folder() / f"{_digest(path)}.json"
+    key = str(file)
     if key in _grids:
         return _grids[key]
-    file = cache_folder() / f"{key}.json"
     try:
         data = json.loads(file.read_text())
         if data.get("problem"):

@@ -1,0 +1,214 @@
+"""Music in the show: tempo from the song, sync:beat on the simulated robot, the measured offset."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from breathless_kit.robot import connect
+from breathless_kit.show import sync
+from breathless_kit.show.audio import synth_song
+from breathless_kit.show.compile import compile_show, lint_show
+from breathless_kit.show.drums import write_rhythm
+from breathless_kit.show.rehearse import rehearse
+from breathless_kit.show.runner import Runner
+from breathless_kit.show.samples import write_csv_sheet
+from breathless_kit.show.sheet import SheetError, load_sheet
+from breathless_kit.show.state import read_log
+
+GROOVE = """# a test motif: elbow and wrist_1 on every beat and every other, a slow sway in Hz
+name: {name}
+duration: 12
+tempo: 120
+{fixed}
+joints:
+  shoulder_lift:
+    offset: -1.8
+    terms:
+      - {{amp: 0.04, freq: 0.1}}
+  elbow:
+    offset: 1.5
+    terms:
+      - {{amp: 0.05, beats: 2, phase: 0}}
+  wrist_1:
+    offset: -1.2
+    terms:
+      - {{amp: 0.06, beats: 1, phase: pi}}
+"""
+SONG_BPM = 100
+
+
+@pytest.fixture(scope="module")
+def stage(tmp_path_factory):
+    """A folder with motifs/ (groove, groove_fixed), a drum song at 100 BPM and a held chord."""
+    root = tmp_path_factory.mktemp("music_show")
+    (root / "motifs").mkdir()
+    (root / "motifs" / "groove.yaml").write_text(GROOVE.format(name="groove", fixed=""))
+    (root / "motifs" / "groove_fixed.yaml").write_text(GROOVE.format(name="groove_fixed", fixed="tempo_fixed: true"))
+    (root / "motifs" / "still.yaml").write_text(
+        "name: still\nduration: 10\njoints:\n  elbow:\n    offset: 1.5\n")
+    truth = write_rhythm(root / "music" / "groove.wav", SONG_BPM, 24.0, "drums")
+    synth_song(root / "music" / "chord.wav", seconds=6.0, seed="chord")
+    return root, truth
+
+
+@pytest.fixture(autouse=True)
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("BREATHLESS_CACHE", str(tmp_path / "cache"))   # the beat tracker really runs
+
+
+def make_sheet(root, name, material, sequence) -> Path:
+    folder = root / name
+    write_csv_sheet(folder, None, material, [tuple(r) for r in sequence])
+    for sub in ("motifs", "music"):
+        if not (folder / sub).exists():
+            (folder / sub).symlink_to(root / sub)
+    return folder
+
+
+def test_sync_args_are_checked_by_row(stage):
+    root, _ = stage
+    bad = make_sheet(root, "bad", [("Groove", "groove", "sync:bar"), ("Free", "groove", "sync:beat")],
+                     [("Groove", 10, "music/groove.wav", "", ""), ("Free", 10, "", "", "")])
+    with pytest.raises(SheetError) as e:
+        load_sheet(bad)
+    text = str(e.value)
+    assert "tab Material, row 2, column Args: sync:bar: the one sync is sync:beat" in text
+    assert "tab Sequence, row 3, column Music: empty, but 'Free' has sync:beat" in text
+
+
+def test_a_motif_in_beats_takes_the_songs_tempo(stage):
+    root, _ = stage
+    folder = make_sheet(root, "tempo", [("Groove", "groove", "None"), ("Fixed", "groove_fixed", "None"),
+                                        ("Double", "groove", "speed:2"), ("Plain", "groove", "None")],
+                        [("Groove", 10, "music/groove.wav", "", ""), ("Fixed", 10, "music/chord.wav", "", ""),
+                         ("Double", 10, "music/groove.wav", "", ""), ("Plain", 10, "", "", "")])
+    show = compile_show(folder)
+    by_label = {p.cue.label: p.cue.material.loaded for p in show.plans}
+    for label, bpm in (("Groove", SONG_BPM), ("Double", 2 * SONG_BPM)):
+        m = by_label[label]
+        assert m.tempo == pytest.approx(bpm, abs=0.05)
+        # freq = tempo / 60 / beats (the file's beats), the Hz term only scaled by the speed
+        speed = bpm / SONG_BPM
+        assert m.joints["elbow"].terms[0].freq == pytest.approx(bpm / 60 / 2, rel=1e-3)
+        assert m.joints["wrist_1"].terms[0].freq == pytest.approx(bpm / 60 / 1, rel=1e-3)
+        assert m.joints["shoulder_lift"].terms[0].freq == pytest.approx(0.1 * speed, rel=1e-12)
+        # whole beats, so repeating it stays on the grid
+        assert (m.duration * m.tempo / 60) == pytest.approx(round(m.duration * m.tempo / 60), abs=1e-6)
+    assert by_label["Fixed"].tempo == 120 and by_label["Plain"].tempo == 120
+    songs = show.summary()["songs"]
+    assert [(s["cue"], s["file"]) for s in songs] == [(1, "groove.wav"), (2, "chord.wav"), (3, "groove.wav")]
+    assert songs[0]["bpm"] == pytest.approx(SONG_BPM, abs=0.1) and songs[1]["bpm"] is None
+    # groove_fixed keeps its tempo on purpose: no warning; a song repeated is the existing error
+    assert not [f for f in show.findings if f.kind == "song_tempo"]
+
+
+def test_a_motif_in_beats_on_a_song_without_beat_keeps_its_tempo_and_says_so(stage):
+    root, _ = stage
+    folder = make_sheet(root, "chord", [("Groove", "groove", "None"), ("Sync", "groove", "sync:beat")],
+                        [("Groove", 10, "music/chord.wav", "", ""), ("Sync", 10, "music/chord.wav", "", "")])
+    show = compile_show(folder)
+    assert show.plans[0].cue.material.loaded.tempo == 120
+    kinds = {(f.kind, f.severity, f.row) for f in show.findings}
+    assert ("song_tempo", "warning", 2) in kinds and ("beat_sync", "error", 3) in kinds
+    hint = next(f.hint for f in show.findings if f.kind == "beat_sync")
+    assert "cue 2 Sync (Sequence row 3) has sync:beat but" in hint and "no beat found" in hint
+    assert not lint_show(show).ok   # the strict policy refuses it before anything moves
+
+
+def test_arrival_is_the_first_beat_the_transition_can_make():
+    beats = np.arange(0.25, 10, 0.6)
+    # 0.4 s of transition from song time 0.1: the beat at 0.85 (0.25 is too soon)
+    beat, duration = sync.arrival(beats, 0.1, 0.4)
+    assert beat == pytest.approx(0.85) and duration == pytest.approx(0.85 - 0.1 - 0.004)
+    # exactly reachable: that beat, the transition unstretched
+    beat, duration = sync.arrival(beats, 0.0, 0.85 - 0.004)
+    assert beat == pytest.approx(0.85) and duration == pytest.approx(0.846)
+    assert sync.arrival(beats, 9.9, 0.5) is None
+
+
+def test_stretch_slows_a_transition_by_the_closed_form():
+    rate = 500.0
+    t = np.arange(501) / rate                                # 1 s, a quintic rest-to-rest move of 0.3 rad
+    x = t ** 3 * (10 - 15 * t + 6 * t ** 2)
+    q = np.outer(x, np.full(6, 0.3))
+    ts, qs = sync.stretch(t, q, 2.5, rate)
+    assert ts[-1] == pytest.approx(2.5) and len(ts) == 1251
+    np.testing.assert_allclose(qs[[0, -1]], q[[0, -1]], atol=1e-12)
+    v = np.abs(np.diff(qs[:, 0])).max() * rate
+    assert v == pytest.approx(0.3 * 1.875 / 2.5, rel=2e-3)  # peak speed of the quintic is 15/8 · Δ / T
+    hold_t, hold_q = sync.stretch(np.zeros(1), q[:1], 0.3, rate)
+    assert len(hold_t) == 151 and np.all(hold_q == q[0])
+
+
+def test_beat_offsets_read_a_known_shift_and_a_tempo_mismatch():
+    rate, song_bpm = 500.0, 120.0
+    beats = np.arange(0.0, 20.0, 0.5)
+
+    def body(tau):
+        tau = np.atleast_1d(tau)
+        out = np.zeros((tau.size, 6))
+        out[:, 2] = 0.05 * np.cos(2 * np.pi * 1.0 * tau)   # beats: 2 at 120 BPM
+        out[:, 3] = 0.06 * np.cos(2 * np.pi * 2.0 * tau + math.pi)
+        return out
+
+    ts = 1.0 + np.arange(int(8 * rate)) / rate
+    late = 0.023                                          # the motion started 23 ms after the beat at 1.0 s
+    res = sync.beat_offsets(ts, body(ts - 1.0 - late), body, 1.0, song_bpm, beats)
+    assert res["beats"] == 16   # 1.0, 1.5, … 8.5
+    assert res["max_offset_s"] == pytest.approx(late, abs=5e-4)
+    assert res["mean_offset_s"] == pytest.approx(-late, abs=5e-4)   # each beat is 23 ms before the motion's
+    # a motion 1 % slow against the song: offsets grow along the cue, 1 % of the time since the start
+    slow = lambda tau: body(np.atleast_1d(tau) * 0.99)              # noqa: E731
+    res = sync.beat_offsets(ts, slow(ts - 1.0), slow, 1.0, song_bpm * 0.99, beats)
+    assert res["max_offset_s"] == pytest.approx(0.01 * 8.0, abs=0.012)
+
+
+def _run(folder, tmp_path, **kw):
+    show = compile_show(folder)
+    r = Runner(show, lambda: connect("sim", seed=2), tmp_path / "state.json", tmp_path / "log.jsonl",
+               auto=True, durable=False, **kw)
+    assert r.run().phase == "done"
+    return show, read_log(tmp_path / "log.jsonl")
+
+
+def sync_sheet(root):
+    return make_sheet(root, "sync", [("Breathe", "still", "None"), ("Groove", "groove", "sync:beat")],
+                      [("Breathe", 3, "", "", ""), ("Groove", 10, "music/groove.wav", "", "")])
+
+
+def test_sync_beat_starts_the_motion_on_a_beat(stage, tmp_path):
+    root, truth = stage
+    show, log = _run(sync_sheet(root), tmp_path)
+    entry = next(e for e in log if e["event"] == "beat_entry")
+    measured = next(e for e in log if e["event"] == "beat_sync")
+    # the beat it aimed at is a beat of the song as synthesised, the first one the transition could make
+    assert np.min(np.abs(truth - entry["beat"])) <= 0.005
+    reachable = truth[truth >= entry["song_time"] + entry["transition_s"]]
+    assert entry["beat"] == pytest.approx(reachable[0], abs=0.005)
+    assert entry["entry_s"] >= entry["transition_s"]
+    # measured from what was commanded: the motion's start on that beat, every beat within 3 ms
+    assert measured["measured_start_s"] == pytest.approx(entry["beat"], abs=0.003)
+    assert measured["beats"] >= 15 and measured["max_offset_ms"] < 3.0
+    assert measured["motion_bpm"] == pytest.approx(SONG_BPM, abs=0.05)
+
+
+def test_the_measured_offset_catches_a_late_start(stage, tmp_path, monkeypatch):
+    # sabotage the plan: the entry lasts 40 ms too long; the report must see 40 ms, not the plan's 0
+    root, _ = stage
+    real = sync.arrival
+    monkeypatch.setattr(sync, "arrival", lambda *a, **k: (lambda b, d: (b, d + 0.040))(*real(*a, **k)))
+    _, log = _run(sync_sheet(root), tmp_path)
+    measured = next(e for e in log if e["event"] == "beat_sync")
+    assert measured["max_offset_ms"] == pytest.approx(40.0, abs=3.0)
+
+
+def test_rehearsal_report_gives_the_largest_beat_offset(stage, tmp_path):
+    root, _ = stage
+    rep = rehearse(sync_sheet(root), fast=True, faults=None, workdir=tmp_path / "r")
+    assert rep["finished"] and rep["cues_completed"] == 2
+    assert [c["label"] for c in rep["beat_sync"]] == ["Groove"]
+    assert rep["beat_sync_max_offset_ms"] is not None and rep["beat_sync_max_offset_ms"] < 3.0
+    assert rep["summary"]["songs"][0]["bpm"] == pytest.approx(SONG_BPM, abs=0.1)
