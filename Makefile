@@ -23,6 +23,8 @@ $(STAMP): environment.txt pyproject.toml
 	@$(PIP) install --no-deps mediapipe==0.10.14 2>&1 | $(QUIET)
 	@$(PIP) install --no-deps -e . 2>&1 | $(QUIET)
 	@$(PY) -c 'import breathless_kit, mediapipe' || { echo "installing the kit failed"; exit 1; }
+	@echo "compiling librosa's beat tracker (numba, once: about 30 s)"
+	@$(PY) -c 'from breathless_kit.music import warm_up; warm_up()' || { echo "librosa's beat tracker does not run"; exit 1; }
 	@if $(PY) -m pip check 2>&1 | grep -v -E "^mediapipe 0\.10\.14 requires (jax|jaxlib|opencv-contrib-python),|^No broken" \
 	  | grep .; then echo "pip check: unexpected problems (above)"; exit 1; fi
 	@echo "environment ready (pip check: only mediapipe's unused jax/opencv-contrib, see environment.txt)"

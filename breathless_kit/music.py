@@ -397,3 +397,18 @@ def track_beats(song) -> BeatGrid:
              for i, (s, _) in enumerate(segs)]
     main = segs[int(np.argmax(spans))][1]
     return BeatGrid(bpm=float(main), beats=beats, duration=float(duration), segments=segs, source=name)
+
+
+def warm_up() -> float:
+    """Track the beats of 6 s of synthesised drums once, so numba compiles librosa's beat tracker
+    into its on-disk cache (``make setup`` calls it: otherwise the first song of a fresh install
+    takes half a minute). Returns the seconds it took."""
+    import time
+
+    from .show.drums import synth_rhythm
+
+    t0 = time.perf_counter()
+    y, _ = synth_rhythm(120, 6.0, "drums")
+    track_beats((y, RATE))
+    return time.perf_counter() - t0
+
