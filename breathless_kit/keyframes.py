@@ -239,6 +239,10 @@ class KeyframeMotion:
             self._peaks = self.curve.peaks()
         return self._peaks
 
+    @property
+    def uses_beats(self) -> bool:
+        return any("beat" in k.spec for k in self.keys)
+
     def key_times(self) -> np.ndarray:
         return np.array([k.t for k in self.keys])
 

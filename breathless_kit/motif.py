@@ -7,7 +7,8 @@ Semantics, exactly (the kit's one definition; everything else calls it)::
 
 Facing angles: back 0, dancer π/2, audience π, stage_left 3π/2. With ``tempo``
 (BPM) a term may give ``beats`` (beats per cycle) instead of ``freq``:
-``freq = tempo / 60 / beats``. A joint left out of the file holds its
+``freq = tempo / 60 / beats``; in a cue sheet such a motif follows the tempo of its cue's song
+unless ``tempo_fixed: true``. A joint left out of the file holds its
 :data:`DEFAULT_OFFSETS` value. Trajectories are ``(t, q)``: ``t`` shape ``(N,)`` in
 seconds, ``q`` shape ``(N, 6)`` in radians.
 """
@@ -33,7 +34,7 @@ DEFAULT_OFFSETS = dict(zip(JOINT_NAMES, [0.0, *HOME[1:]]))
 DEFAULT_RATE = 500.0
 """The controller's rate, Hz: motifs are sampled and streamed at it."""
 
-_TOP_FIELDS = {"name", "description", "duration", "facing", "tempo", "joints"}
+_TOP_FIELDS = {"name", "description", "duration", "facing", "tempo", "tempo_fixed", "joints"}
 _MOTION_FIELDS = {"keyframes", "poses", "loop", "layers", "path"}  # see breathless_kit.keyframes / .paths
 _JOINT_FIELDS = {"offset", "terms"}
 _TERM_FIELDS = {"amp", "freq", "beats", "phase", "decay"}
@@ -77,6 +78,7 @@ class Motif:
     source: str | None = None
     explicit: frozenset = field(default_factory=frozenset)  # joints the file names
     motion: object = None  # keyframes or a path (breathless_kit.keyframes / .paths); terms are then layers
+    tempo_fixed: bool = False  # keep ``tempo`` when a cue's song has another (see show.sync)
 
     # -- evaluation -------------------------------------------------------------
     def centre(self) -> np.ndarray:
@@ -165,6 +167,19 @@ class Motif:
             tempo=None if self.tempo is None else self.tempo * speed,
             name=name or self.name)
 
+    @property
+    def uses_beats(self) -> bool:
+        """Keys or a path timed in beats (``beat:`` keys, ``path.beats``); sinusoid terms: see show.sync."""
+        return bool(getattr(self.motion, "uses_beats", False))
+
+    @property
+    def with_tempo(self):
+        """For keyframe / path motifs timed in beats, ``with_tempo(bpm)``: the whole motion at that
+        tempo (times × tempo / bpm); None for the others (show.sync rescales beat terms itself)."""
+        if not self.uses_beats or not self.tempo:
+            return None
+        return lambda bpm: self.variant(speed=float(bpm) / self.tempo)
+
     def with_joint(self, joint: str, motion: JointMotion) -> "Motif":
         """A copy with one joint replaced."""
         joints = dict(self.joints)
@@ -243,6 +258,11 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
     tempo = None
     if data.get("tempo") is not None:
         tempo = p.number(data["tempo"], "tempo", positive=True)
+    tempo_fixed = data.get("tempo_fixed", False)
+    if not isinstance(tempo_fixed, bool):
+        p.add("tempo_fixed", f"true or false (true keeps this tempo when the cue's song has another), "
+              f"got {tempo_fixed!r}")
+        tempo_fixed = False
     joints_in = data.get("joints")
     if moving:  # sinusoid terms add to the motion as layers (offsets 0)
         joints_in = data.get("layers") if joints_in is None else joints_in
@@ -320,7 +340,7 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
         joints.setdefault(j, JointMotion(offset=0.0 if moving else DEFAULT_OFFSETS[j]))
     return Motif(name=name.strip(), duration=duration, joints={j: joints[j] for j in JOINT_NAMES},
                  facing=facing, facing_label=facing_label, description=description.strip(),
-                 tempo=tempo, source=source, explicit=explicit, motion=motion)
+                 tempo=tempo, source=source, explicit=explicit, tempo_fixed=tempo_fixed, motion=motion)
 
 
 def load_motif(path) -> Motif:
@@ -379,6 +399,8 @@ def motif_to_dict(motif: Motif, all_joints: bool = False) -> dict:
     data["facing"] = motif.facing_label if motif.facing_label else format_angle(motif.facing)
     if motif.tempo is not None:
         data["tempo"] = round(float(motif.tempo), 6)
+        if motif.tempo_fixed:
+            data["tempo_fixed"] = True
     if motif.motion is not None:
         data.update(motif.motion.to_dict())
     joints = {}

@@ -80,6 +80,10 @@ class PathMotion:
         self._table()
 
     @property
+    def uses_beats(self) -> bool:
+        return "beats" in self.spec
+
+    @property
     def name(self) -> str:
         return f"path ({self.shape})"
 

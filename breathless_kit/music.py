@@ -1,0 +1,414 @@
+"""Tempo and beats of a song: load it, track its beats with librosa, hand back a beat grid.
+
+:func:`track_beats` returns a :class:`BeatGrid` (tempo in BPM, beat times in seconds, the
+song's duration, and the tempo segments when the tempo changes). It runs offline on
+librosa's onset envelope, autocorrelation, tempogram and dynamic-programming beat tracker,
+with choices of the kit's own on top, each there because the plain defaults miss the
+tolerances the kit promises (tempo within 1 BPM, beats within 20 ms, 60–180 BPM):
+
+- the onset envelope is taken below 1.5 kHz at a 5.8 ms hop: the beat lives in the kick and
+  snare, while hi-hats on eighth notes pull a full-band envelope to double time;
+- the song is cut into sections of steady tempo where its 4 s tempogram changes shape, and
+  each section is tracked on its own (librosa's tracker holds one tempo);
+- a section's tempo is the autocorrelation peak (read between integer lags, so a tempo that
+  falls between two lags is not split in half), then moved by octaves to the *metrical
+  level* the strong onsets mark (:func:`_metrical_level`), then handed to librosa's beat
+  tracker;
+- the two ends of each section are mended (the tracker drifts there), each beat is moved onto
+  the sharpest rise of the audio's 1 ms envelope within 25 ms (librosa's frames are coarser
+  than the promise), and the tempo is read from the beats themselves (a least-squares line
+  through them), not from the lag grid.
+
+A song without a pulse (silence, a held chord, under 2 s) raises :class:`NoBeatError`, a
+:class:`~breathless_kit.errors.UserError` saying "no beat found". librosa imports slowly
+(numba), so it is imported inside the functions: ``import breathless_kit`` stays fast.
+Nothing is downloaded (librosa's example data is never used).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import UserError
+
+RATE = 22050          # librosa's usual analysis rate: enough for beats, half the memory of 44.1 kHz
+HOP = 128             # 5.8 ms frames
+MAX_SECONDS = 3600.0  # longest song analysed (bounded memory: 1 h at 22 050 Hz float32 is 318 MB)
+BPM_RANGE = (50.0, 210.0)
+MIN_PULSE = 4.0      # onset strength (mean rise in dB per mel band) a beat must reach
+
+
+class NoBeatError(UserError):
+    """A song in which no beat can be found (silence, a held chord)."""
+
+
+@dataclass
+class BeatGrid:
+    """The beats of a song. ``bpm``: its (main) tempo; ``beats``: beat times in s; ``duration`` in s.
+
+    ``segments``: ``[(start_s, bpm), ...]`` where the tempo holds (one entry when it never changes).
+    """
+
+    bpm: float
+    beats: np.ndarray
+    duration: float
+    segments: list = field(default_factory=list)
+    source: str = ""
+
+    def next_beat(self, t: float, min_lead: float = 0.0) -> float | None:
+        """The first beat at or after ``t + min_lead`` (s), or None when the song has no beat left."""
+        i = int(np.searchsorted(self.beats, t + min_lead - 1e-9))
+        return float(self.beats[i]) if i < len(self.beats) else None
+
+    def to_json(self) -> dict:
+        return {"bpm": round(float(self.bpm), 3), "beats": [round(float(b), 4) for b in self.beats],
+                "duration": round(float(self.duration), 4),
+                "segments": [{"start": round(float(s), 4), "bpm": round(float(b), 3)} for s, b in self.segments]}
+
+
+def load_audio(path, sr: int | None = RATE) -> tuple[np.ndarray, int]:
+    """``(y, sr)``: the song at ``path`` as mono float32, resampled to ``sr`` (None: the file's own rate).
+
+    Reads WAV, FLAC, OGG and the other formats libsndfile knows, block by block (memory stays the
+    size of the mono result). Raises :class:`UserError` naming the file when it is missing,
+    unreadable, empty or longer than an hour.
+    """
+    import soundfile  # comes with librosa
+
+    p = Path(path)
+    if not p.is_file():
+        raise UserError(f"{p}: no such audio file; give the path of a WAV (or FLAC/OGG) song")
+    try:
+        info = soundfile.info(str(p))
+    except Exception as e:  # libsndfile's message says what is wrong with the file
+        raise UserError(f"{p}: not a readable audio file ({str(e).strip() or type(e).__name__}); "
+                        "export it as WAV, FLAC or OGG") from None
+    if info.frames <= 0 or info.samplerate <= 0:
+        raise UserError(f"{p}: the audio file holds no samples")
+    if info.frames / info.samplerate > MAX_SECONDS:
+        raise UserError(f"{p}: {info.frames / info.samplerate / 60:.0f} minutes of audio; songs up to "
+                        f"{MAX_SECONDS / 60:.0f} minutes are analysed: cut it into cues")
+    target = info.samplerate if sr is None else int(sr)
+    resampler = None
+    if target != info.samplerate:
+        import soxr  # comes with librosa
+
+        resampler = soxr.ResampleStream(info.samplerate, target, 1, dtype="float32", quality="HQ")
+    parts = []
+    try:
+        with soundfile.SoundFile(str(p)) as f:
+            for block in f.blocks(blocksize=1 << 16, dtype="float32", always_2d=True):
+                mono = block.mean(axis=1, dtype=np.float32)
+                parts.append(resampler.resample_chunk(mono) if resampler else mono)
+            if resampler:
+                parts.append(resampler.resample_chunk(np.zeros(0, np.float32), last=True))
+    except RuntimeError as e:
+        raise UserError(f"{p}: the audio could not be decoded ({e}); export it again as WAV") from None
+    y = np.concatenate(parts).astype(np.float32, copy=False) if parts else np.zeros(0, np.float32)
+    return y, target
+
+
+def _onset_envelope(y: np.ndarray, sr: int) -> np.ndarray:
+    import librosa
+
+    return librosa.onset.onset_strength(y=y, sr=sr, hop_length=HOP, n_fft=1024, n_mels=48, fmax=1500.0)
+
+
+def _autocorrelation(env: np.ndarray, sr: int) -> np.ndarray:
+    """The onset envelope's autocorrelation over lags up to two periods of the slowest tempo
+    (librosa's, unbiased: each lag divided by its overlap), normalised to 1 at lag 0."""
+    import librosa
+
+    n_lags = min(len(env) - 1, int(2 * 60.0 * sr / HOP / BPM_RANGE[0]) + 2)
+    ac = librosa.autocorrelate(env - env.mean(), max_size=n_lags + 1)
+    ac = ac / (len(env) - np.arange(len(ac)))
+    return ac / ac[0] if ac[0] > 0 else ac
+
+
+def _peak_tempo(ac: np.ndarray, sr: int, centre: float = 120.0, octaves: float = 1.0) -> float:
+    """librosa's rule (the autocorrelation peak weighted by a log-normal prior around ``centre``),
+    read between integer lags: the larger of the two neighbours counts, so a tempo that falls between
+    two lags is not split in half. NaN when ``ac`` holds no periodicity."""
+    bpms = np.exp(np.linspace(np.log(BPM_RANGE[0] / 2), np.log(BPM_RANGE[1] * 2), 1600))
+    lags = 60.0 * sr / HOP / bpms
+    lo = np.minimum(np.floor(lags).astype(int), len(ac) - 1)
+    hi = np.minimum(lo + 1, len(ac) - 1)
+    val = np.maximum(ac[lo], ac[hi])
+    if not np.any(val > 0):
+        return float("nan")
+    score = np.log1p(1e6 * np.maximum(val, 0)) - 0.5 * (np.log2(bpms / centre) / octaves) ** 2
+    i = int(np.argmax(score))
+    # the centre of the peak's plateau (split lags), weighted by height
+    j = np.flatnonzero(np.abs(np.log(bpms / bpms[i])) < 0.03)
+    w = np.maximum(val[j], 0) ** 4 + 1e-12
+    return float(np.exp(np.sum(w * np.log(bpms[j])) / np.sum(w)))
+
+
+def _strength(env: np.ndarray, times: np.ndarray, sr: int) -> np.ndarray:
+    """The onset envelope's peak within ±2 frames of each time."""
+    f = np.clip(np.round(np.asarray(times) * sr / HOP).astype(int), 0, len(env) - 1)
+    return np.max([env[np.clip(f + d, 0, len(env) - 1)] for d in range(-2, 3)], axis=0)
+
+
+def _track(env: np.ndarray, sr: int, bpm) -> np.ndarray:
+    import librosa
+
+    _, frames = librosa.beat.beat_track(onset_envelope=env, sr=sr, hop_length=HOP, bpm=bpm,
+                                        units="frames", tightness=400, trim=False)
+    return librosa.frames_to_time(frames, sr=sr, hop_length=HOP)
+
+
+def _metrical_level(env: np.ndarray, sr: int, bpm: float, up: float = 0.75, down: float = 0.6) -> float:
+    """Move ``bpm`` up or down by octaves (and up by three) to the level the strong onsets mark.
+
+    Up: when the points between the tracked beats are as strong as the beats (≥ ``level`` of
+    them), they are beats too (a 180 BPM click tracked at 90). Down: when every other beat is
+    much weaker than its neighbours, the weak ones are subdivisions (hi-hats on eighth notes
+    tracked as beats). Stays within :data:`BPM_RANGE`.
+    """
+    for _ in range(4):
+        beats = _track(env, sr, bpm)
+        if len(beats) < 4:
+            return bpm
+        on = np.median(_strength(env, beats, sr))
+        moved = False
+        for n in (2, 3):
+            if bpm * n <= BPM_RANGE[1]:
+                between = np.concatenate([beats[:-1] + (beats[1:] - beats[:-1]) * k / n for k in range(1, n)])
+                if np.median(_strength(env, between, sr)) >= up * on:
+                    bpm, moved = bpm * n, True
+                    break
+        if moved:
+            continue
+        if bpm / 2 >= BPM_RANGE[0]:
+            s = _strength(env, beats, sr)
+            even, odd = np.median(s[0::2]), np.median(s[1::2])
+            if min(even, odd) < down * max(even, odd):
+                bpm, moved = bpm / 2, True
+        if not moved:
+            return bpm
+    return bpm
+
+
+def _refine(y: np.ndarray, sr: int, beats: np.ndarray, reach: float = 0.025) -> np.ndarray:
+    """Move each beat to the sharpest rise of the 1 ms energy envelope within ``reach`` s (if one is clear)."""
+    step = max(1, sr // 1000)
+    n = len(y) // step
+    if n < 3:
+        return beats
+    energy = np.sqrt(np.mean(y[: n * step].astype(np.float64).reshape(n, step) ** 2, axis=1))
+    kernel = np.hanning(5)
+    env = np.log1p(1000.0 * np.convolve(energy, kernel / kernel.sum(), mode="same"))
+    rise = np.diff(env, prepend=env[0])
+    r = int(round(reach * sr / step))
+    floor = np.median(np.abs(rise)) * 5 + 1e-9
+    out = beats.copy()
+    for k, b in enumerate(beats):
+        c = int(round(b * sr / step))
+        a, z = max(0, c - r), min(n, c + r + 1)
+        if z - a < 3:
+            continue
+        i = a + int(np.argmax(rise[a:z]))
+        if rise[i] > floor:
+            # the onset is where the rise starts: step back to the foot of the slope
+            while i > a and rise[i - 1] > 0.25 * rise[i]:
+                i -= 1
+            out[k] = i * step / sr
+    return out
+
+
+def _mend_ends(env: np.ndarray, sr: int, beats: np.ndarray, tol: float = 0.1) -> np.ndarray:
+    """Repair the two ends of a tracked beat sequence, where the dynamic programme is weakest.
+
+    From the middle out, the first beat whose interval strays more than ``tol`` from the four
+    before it is cut with all beyond it;
+    then the grid is extended, one local interval at a time, while an onset (≥ half the
+    median beat strength) lies within ``tol`` of the next expected beat.
+    """
+    if len(beats) < 6:
+        return beats
+    floor = 0.5 * np.median(_strength(env, beats, sr))
+    frame_t = np.arange(len(env)) * HOP / sr
+    b = list(beats)
+    for _ in range(2):  # the end, then (reversed) the start
+        for i in range(max(5, len(b) // 2), len(b)):  # walk out from the middle; cut where the grid strays
+            iv = np.median(np.abs(np.diff(b[i - 5:i])))
+            if abs(abs(b[i] - b[i - 1]) - iv) > tol * iv:
+                del b[i:]
+                break
+        while True:
+            iv = np.median(np.abs(np.diff(b[-5:])))
+            sign = 1.0 if b[-1] > b[-2] else -1.0
+            want = b[-1] + sign * iv
+            near = np.flatnonzero(np.abs(frame_t - want) <= tol * iv)
+            if not len(near):
+                break
+            i = near[int(np.argmax(env[near]))]
+            if env[i] < floor:
+                break
+            b.append(float(frame_t[i]))
+        b.reverse()
+    return np.asarray(b)
+
+
+def _segments(beats: np.ndarray, tol: float = 0.04) -> list[tuple[float, float]]:
+    """Piecewise-constant tempo from the beat times: a new segment where the interval changes by > ``tol``."""
+    if len(beats) < 2:
+        return []
+    iv = np.diff(beats)
+    segs, start = [], 0
+    for k in range(1, len(iv) + 1):
+        window = iv[start:k]
+        if k == len(iv) or (abs(iv[k] - np.median(window)) > tol * np.median(window)
+                            and (k + 1 >= len(iv) or abs(iv[k + 1] - np.median(window)) > tol * np.median(window))):
+            segs.append((start, k))
+            start = k
+    def tempo(a, z):   # a least-squares line through beats a..z: the tempo over all of them
+        return 60.0 / np.polyfit(np.arange(z - a + 1), beats[a:z + 1], 1)[0]
+
+    segs = [(a, z) for a, z in segs if z > a]
+    merged = []   # neighbours that agree within 1 % are one tempo
+    for a, z in segs:
+        if merged and abs(tempo(a, z) - tempo(*merged[-1])) < 0.01 * tempo(a, z):
+            merged[-1] = (merged[-1][0], z)
+        else:
+            merged.append((a, z))
+    if not merged:
+        return []
+    out = [(float(beats[a]), tempo(a, z)) for a, z in merged]
+    out[0] = (0.0, out[0][1])
+    return out
+
+
+def _tempo_sections(env: np.ndarray, sr: int, window: float = 4.0, threshold: float = 0.7):
+    """Frame ranges ``[(a, z), ...]`` of steady tempo: cut where the 4 s tempogram before a frame
+    differs from the one after it (cosine similarity under ``threshold``); no section under 3 s."""
+    import librosa
+
+    k = 4   # at a quarter of the frame rate (23 ms): enough to see a tempo change, 4 × less work
+    env4 = env[: len(env) // k * k].reshape(-1, k).max(axis=1)
+    hop4 = HOP * k
+    local = librosa.feature.tempogram(onset_envelope=env4, sr=sr, hop_length=hop4,
+                                      win_length=int(round(window * sr / hop4)))
+    lag_max = int(60.0 * sr / hop4 / BPM_RANGE[0] * 2.2)
+    col = local[1:lag_max]
+    col = col / (np.linalg.norm(col, axis=0, keepdims=True) + 1e-12)
+    half = int(window / 2 * sr / hop4)
+    n = col.shape[1]
+    cuts = []
+    if n > 4 * half:
+        idx = np.arange(half, n - half)
+        sim = np.sum(col[:, idx - half] * col[:, idx + half], axis=0)
+        min_len = int(3.0 * sr / hop4)
+        # a cut at the lowest point of every dip under ``threshold`` (the tempogram changes there)
+        low = sim < threshold
+        starts = np.flatnonzero(low & ~np.r_[False, low[:-1]])
+        ends = np.flatnonzero(low & ~np.r_[low[1:], False])
+        for a, z in zip(starts, ends):
+            c = int(idx[a + int(np.argmin(sim[a:z + 1]))])
+            if c > min_len and n - c > min_len and all(abs(c - k) > min_len for k in cuts):
+                cuts.append(c)
+    edges = [0] + sorted(c * k for c in cuts) + [len(env)]
+    return list(zip(edges[:-1], edges[1:]))
+
+
+def _track_section(env: np.ndarray, sr: int) -> np.ndarray | None:
+    """Beats (s from the section's start) of a section of steady tempo, or None when it has none."""
+    duration = len(env) * HOP / sr
+    if duration < 2.0 or env.max() <= 0:
+        return None
+    bpm = _peak_tempo(_autocorrelation(env, sr), sr)
+    if not np.isfinite(bpm):
+        return None
+    bpm = _metrical_level(env, sr, float(np.clip(bpm, *BPM_RANGE)))
+    beats = _track(env, sr, bpm)
+    if len(beats) >= 3:
+        s = _strength(env, beats, sr)
+        keep = np.flatnonzero(s >= 0.3 * np.median(s))
+        beats = beats[keep[0]:keep[-1] + 1] if len(keep) else beats[:0]
+    return beats if len(beats) >= 3 else None
+
+
+def _stitch(parts: list[np.ndarray]) -> np.ndarray:
+    """Join the sections' beats; where two overlap at a cut, a beat closer than 40 % of the local
+    interval to the previous one is the same beat, seen from both sides, and is kept once."""
+    out: list[float] = []
+    for part in parts:
+        for b in np.sort(part):
+            if out and len(out) >= 2 and b - out[-1] < 0.4 * (out[-1] - out[-2]):
+                continue
+            if out and b <= out[-1]:
+                continue
+            out.append(float(b))
+    return np.asarray(out)
+
+
+def track_beats(song) -> BeatGrid:
+    """The beat grid of ``song``: a path (WAV/FLAC/OGG) or ``(y, sr)`` (mono float samples).
+
+    Raises :class:`NoBeatError` (a :class:`UserError`) when there is no beat to find (silence,
+    a held chord, under 2 s of audio).
+    """
+    if isinstance(song, (str, Path)):
+        y, sr = load_audio(song)
+        name = str(song)
+    else:
+        import librosa
+
+        y, sr = song
+        y = np.asarray(y, dtype=np.float32)
+        if y.ndim == 2:
+            y = y.mean(axis=0 if y.shape[0] < y.shape[1] else 1)
+        if sr != RATE:
+            y, sr = librosa.resample(y, orig_sr=sr, target_sr=RATE), RATE
+        name = "audio"
+    duration = len(y) / sr
+    no_beat = f"{name}: no beat found ({duration:.1f} s of audio"
+    if duration < 2.0:
+        raise NoBeatError(f"{no_beat}; at least 2 s are needed to hear a tempo)")
+    if not np.all(np.isfinite(y)) or np.max(np.abs(y)) < 1e-4:
+        raise NoBeatError(f"{no_beat}, silent); give it a song with a pulse, or drop sync:beat / beats")
+    env = _onset_envelope(y, sr)
+    if env.max() <= 0 or np.count_nonzero(env > 0.1 * env.max()) < 3:
+        raise NoBeatError(f"{no_beat} without onsets); give it a song with a pulse, or drop sync:beat / beats")
+    parts = []
+    for a, z in _tempo_sections(env, sr):
+        part = _track_section(env[a:z], sr)
+        if part is not None:
+            parts.append(_mend_ends(env, sr, part + a * HOP / sr))
+    beats = _stitch(parts)
+    if len(beats) < 3:
+        raise NoBeatError(f"{no_beat}: fewer than 3 beats); give it a song with a pulse")
+    # a pulse is onsets that stand out: at least MIN_PULSE (the envelope is a mean rise in dB per
+    # band, so the gain of the file does not matter) and three times the envelope's median
+    s = np.median(_strength(env, beats, sr))
+    if s < MIN_PULSE or s < 3.0 * np.median(env):
+        raise NoBeatError(f"{no_beat}: nothing rises above the sound more than {s:.1f} dB); "
+                          "give it a song with a pulse, or drop sync:beat / beats")
+    beats = _refine(y, sr, beats)
+    beats = np.unique(np.round(beats, 4))
+    segs = _segments(beats)
+    if not segs:
+        raise NoBeatError(f"{no_beat}: the beats found do not keep a tempo)")
+    # the main tempo: the segment that holds the most beats
+    spans = [np.count_nonzero((beats >= s) & (beats < (segs[i + 1][0] if i + 1 < len(segs) else np.inf)))
+             for i, (s, _) in enumerate(segs)]
+    main = segs[int(np.argmax(spans))][1]
+    return BeatGrid(bpm=float(main), beats=beats, duration=float(duration), segments=segs, source=name)
+
+
+def warm_up() -> float:
+    """Track the beats of 6 s of synthesised drums once, so numba compiles librosa's beat tracker
+    into its on-disk cache (``make setup`` calls it: otherwise the first song of a fresh install
+    takes half a minute). Returns the seconds it took."""
+    import time
+
+    from .show.drums import synth_rhythm
+
+    t0 = time.perf_counter()
+    y, _ = synth_rhythm(120, 6.0, "drums")
+    track_beats((y, RATE))
+    return time.perf_counter() - t0
+
