@@ -539,23 +539,26 @@ def _spec(kd: dict) -> dict:
     return {k: kd[k] for k in ("t", "beat", "joints", "pose", "tcp", "branch", "hold", "ease") if k in kd}
 
 
-def _angle(x):
-    v = format_angle(float(x), 6)
+def _angle(x, digits=6):
+    if digits is None:
+        return float(x) + 0.0
+    v = format_angle(float(x), digits)
     return 0.0 if v == 0 else v
 
 
 def keys_to_motif_dict(name: str, times, poses_q, *, description: str = "", facing: float = 0.0,
-                       ease: str = "smooth", loop: bool = False, duration: float | None = None) -> dict:
+                       ease: str = "smooth", loop: bool = False, duration: float | None = None,
+                       digits: int | None = 6) -> dict:
     """Plain motif data (for :func:`~breathless_kit.motif.parse_motif`) from key times and poses.
 
     ``poses_q`` (K, 6) rad are absolute joint poses; shoulder_pan is written relative to
-    ``facing``. Angles are written readably (``pi/2``).
+    ``facing``. Angles are written readably (``pi/2``, else ``digits`` decimals; None: exact).
     """
     keys = []
     for t, q in zip(times, np.asarray(poses_q, dtype=float)):
         rel = np.array(q, dtype=float)
         rel[0] -= facing
-        k = {"t": round(float(t), 3), "joints": {j: _angle(v) for j, v in zip(JOINT_NAMES, rel)}}
+        k = {"t": round(float(t), 3), "joints": {j: _angle(v, digits) for j, v in zip(JOINT_NAMES, rel)}}
         if ease != "smooth":
             k["ease"] = ease
         keys.append(k)
