@@ -131,8 +131,11 @@ class PathMotion:
 
     # -- the reference solution --------------------------------------------------------
     def _table(self):
-        n = max(2, int(math.ceil(TABLE * self.duration / self.period)) + 1)
-        self.t_ref = np.linspace(0.0, self.duration, n)
+        # one period is enough (the shape repeats; memory stays bounded however long the motif)
+        self.periodic = self.duration > self.period
+        span = self.period if self.periodic else self.duration
+        n = max(2, int(math.ceil(TABLE * span / self.period)) + 1)
+        self.t_ref = np.linspace(0.0, span, n)
         T = self._frames(self.t_ref)
         res = ik(T[:1], q6_hint=self.start[5:6])
         q0 = unwrap_near(res.q[0], self.start)
@@ -154,9 +157,16 @@ class PathMotion:
             q_ref[i], valid[i] = cand[j], every.valid[i, j]
         self.q_ref, self.valid_ref, self.status_ref = q_ref, valid, status
         self.branch_ref = k
+        turns = (q_ref[-1] - q_ref[0]) / (2 * np.pi)
+        self.wind = 2 * np.pi * np.round(turns) if self.periodic else np.zeros(6)   # whole turns per period
+        self.closes = (not self.periodic) or bool(np.abs(turns - np.round(turns)).max() < 1e-6)
 
     def _reference(self, t) -> np.ndarray:
-        return np.column_stack([np.interp(t, self.t_ref, self.q_ref[:, j]) for j in range(6)])
+        t = np.asarray(t, dtype=float)
+        k = np.floor(t / self.period) if self.periodic else np.zeros_like(t)
+        tau = t - k * self.period
+        return (np.column_stack([np.interp(tau, self.t_ref, self.q_ref[:, j]) for j in range(6)])
+                + k[:, None] * self.wind)
 
     # -- evaluation -------------------------------------------------------------------
     def positions(self, t) -> np.ndarray:
@@ -206,9 +216,14 @@ class PathMotion:
     def problems(self) -> list[tuple[str, float, float, float, float, str]]:
         """(kind, t_start, t_end, value, limit, message) for unreachable or near-singular spans."""
         out = []
+        again = f" (and every {self.period:g} s after)" if self.periodic else ""
         bad = ~self.valid_ref
-        out += [("workspace", a, b, 0.0, 0.0, f"{self.name} leaves the reachable workspace at t={a:.2f}–{b:.2f} s: "
-                 "make size smaller or move centre closer to the shoulder") for a, b in self._spans(bad)]
+        out += [("workspace", a, b, 0.0, 0.0, f"{self.name} leaves the reachable workspace at t={a:.2f}–{b:.2f} s"
+                 f"{again}: make size smaller or move centre closer to the shoulder") for a, b in self._spans(bad)]
+        if not self.closes:
+            out.append(("singularity", 0.0, self.period, 0.0, 0.0,
+                        f"{self.name} does not come back to its start pose after one period (the IK changes "
+                        "branch on the way): move the path away from the singularities"))
         q = self.q_ref
         measures = {
             WRIST_SINGULAR: np.abs(np.sin(q[:, 4])),
@@ -220,7 +235,7 @@ class PathMotion:
             for a, b in self._spans(self.valid_ref & (m < lim)):
                 sel = (self.t_ref >= a) & (self.t_ref <= b)
                 out.append(("singularity", a, b, float(m[sel].min()), lim,
-                            f"{self.name} crosses the {STATUS_NAMES[flag]} at t={a:.2f}–{b:.2f} s: "
+                            f"{self.name} crosses the {STATUS_NAMES[flag]} at t={a:.2f}–{b:.2f} s{again}: "
                             "move centre, tilt the plane or change rpy so the arm stays clear of it"))
         step = np.abs(np.diff(q, axis=0)).max(axis=1)
         jump = step > 20 * max(np.median(step), 1e-3)

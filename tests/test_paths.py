@@ -101,3 +101,15 @@ def test_bad_paths_name_the_field(change, message):
     with pytest.raises(MotifError) as e:
         path_motif(**change)
     assert f"p.yaml: {message}" in str(e.value)
+
+
+def test_a_long_path_keeps_bounded_memory_and_winds_continuously():
+    m = path_motif(orientation="follow", period=4, duration=400)         # 100 turns of stirring, tool turning
+    assert m.motion.t_ref.size <= 1000                                   # one period of reference
+    t = np.array([0.0, 1.0, 399.0, 400.0])
+    np.testing.assert_allclose(ur5e.fk(m.positions(t)), m.motion._frames(t), atol=1e-9)
+    q = m.positions(np.arange(390, 400.001, 0.002))
+    assert np.abs(np.diff(q, axis=0)).max() < 0.01
+    # wrist_3 winds one turn per period (the tool follows the circle): position findings, not jumps
+    assert abs(m.positions([400.0])[0][5] - m.positions([0.0])[0][5]) == pytest.approx(100 * 2 * np.pi, abs=1e-6)
+    assert any(f.kind == "position" and f.joint == "wrist_3" for f in lint_motif(m).findings)
