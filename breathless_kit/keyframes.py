@@ -62,6 +62,8 @@ from .ur5e import JOINT_NAMES
 EASES = ("smooth", "through", "step")
 KEY_FIELDS = {"t", "beat", "joints", "pose", "tcp", "hold", "ease", "branch"}
 TCP_FIELDS = {"xyz", "rpy", "branch"}
+MAX_SECONDS = 24 * 3600.0
+"""Key times, holds and durations beyond a day are refused (a show is eight hours)."""
 STEP_PROFILE = "stage"
 """The profile whose limits size ``ease: step`` cuts (the strictest; the lint checks the rest)."""
 
@@ -508,7 +510,11 @@ def parse_keyframes(p, data, *, tempo, duration, facing, start) -> KeyframeMotio
             body = dict(poses[kd["pose"]])
             body.setdefault("branch", kd.get("branch"))
         q = _pose_of(p, body, where if "pose" not in kd else f"poses.{kd['pose']}", prev, facing, poses)
-        if t is None or hold is None or q is None:
+        for field_name, v in (("t", t), ("hold", hold)):
+            if v is not None and v > MAX_SECONDS:
+                p.add(f"{where}.{field_name}", f"{v:g} s is more than a day ({MAX_SECONDS:g} s); give seconds")
+                ok = False
+        if t is None or hold is None or q is None or not ok:
             ok = False
             continue
         if t <= last_dep and keys:
@@ -520,6 +526,9 @@ def parse_keyframes(p, data, *, tempo, duration, facing, start) -> KeyframeMotio
     if not ok or not keys:
         return None
     end = keys[-1].t + keys[-1].hold
+    if duration is not None and duration > MAX_SECONDS:
+        p.add("duration", f"{duration:g} s is more than a day ({MAX_SECONDS:g} s)")
+        return None
     if duration is None:
         if loop:
             p.add("duration", "missing; with loop: true give the time the motion is back at the first key")

@@ -49,6 +49,8 @@ PLANES = {  # name: (normal, u, v, default rpy)
 }
 PATH_FIELDS = {"shape", "centre", "center", "plane", "normal", "size", "period", "beats", "phase", "ratio",
                "orientation", "rpy", "branch", "cycles"}
+MIN_PERIOD = 0.1
+"""Shortest period of a path, s."""
 TABLE = 720
 """Reference samples per period."""
 H = 1e-3
@@ -356,10 +358,17 @@ def parse_path(p, data, *, tempo, duration, facing, start) -> PathMotion | None:
         R0 = pose([0, 0, 0], rpy_default)[:3, :3]
     br = _branch(p, spec.get("branch"), "path.branch")
     cycles = p.number(spec.get("cycles", 1), "path.cycles", positive=True)
+    if period is not None and period < MIN_PERIOD:
+        p.add("path.period", f"{period:g} s is too short for the arm to follow; give at least {MIN_PERIOD:g} s")
     if p.items or any(x is None for x in (c, sz, period, phase, R0, cycles)):
         return None
     if duration is None:
         duration = period * cycles
+    from .keyframes import MAX_SECONDS
+
+    if duration > MAX_SECONDS:
+        p.add("duration", f"{duration:g} s is more than a day ({MAX_SECONDS:g} s)")
+        return None
     branch = None
     if br:
         branch = branch_index(br.get("shoulder", "right"), br.get("elbow", "up"), br.get("wrist", "noflip"))

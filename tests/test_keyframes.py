@@ -178,3 +178,18 @@ def test_bad_keyframes_name_the_key_and_the_fix(change, message):
     with pytest.raises(MotifError) as e:
         parse_motif(data, source="bad.yaml")
     assert f"bad.yaml: {message}" in str(e.value)
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"keyframes": [{"t": float("nan")}]}, "keyframes[0].t: expected a finite number"),
+    ({"keyframes": [{"t": 0, "hold": 1e300}]}, "keyframes[0].hold: 1e+300 s is more than a day"),
+    ({"keyframes": [{"t": 0}], "duration": 1e9}, "duration: 1e+09 s is more than a day"),
+    ({"path": {"shape": "circle", "centre": [0.4, 0, 0.2], "size": 0.1, "period": 1e-300}},
+     "path.period: 1e-300 s is too short"),
+    ({"path": {"shape": "circle", "centre": [0.4, 0, 0.2], "size": 0.1, "period": 4}, "duration": 1e300},
+     "duration: 1e+300 s is more than a day"),
+])
+def test_hostile_numbers_are_refused_with_the_field(data, message):
+    with pytest.raises(MotifError) as e:
+        parse_motif({"name": "h", **data}, source="h.yaml")
+    assert f"h.yaml: {message}" in str(e.value)
