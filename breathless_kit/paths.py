@@ -261,6 +261,10 @@ class PathMotion:
         if f.kind in ("velocity", "acceleration", "jerk", "tcp_speed"):
             return (f"{self.name}: {f.joint or 'the TCP'} reaches {f.value:.2f} (limit {f.limit:.2f}) at "
                     f"t={f.t_start:.2f}–{f.t_end:.2f} s: make period longer or size smaller")
+        if f.links:
+            a, b = f.links
+            return (f"{self.name}: {a} comes within {f.value:.3f} m of {b.replace('_', ' ')} at t={f.t_start:.2f}–"
+                    f"{f.t_end:.2f} s (need {f.limit:.3f} m): move centre, make size smaller or change rpy")
         return None
 
 

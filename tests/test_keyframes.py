@@ -193,3 +193,20 @@ def test_hostile_numbers_are_refused_with_the_field(data, message):
     with pytest.raises(MotifError) as e:
         parse_motif({"name": "h", **data}, source="h.yaml")
     assert f"h.yaml: {message}" in str(e.value)
+
+
+def test_keyframe_and_path_motifs_in_a_cue_sheet_compile_and_lint_clean(tmp_path):
+    from breathless_kit.motif import save_motif
+    from breathless_kit.show.compile import compile_show, lint_show
+
+    (tmp_path / "motifs").mkdir()
+    save_motif(motif(loop=True, duration=16), tmp_path / "motifs" / "keys.yaml")
+    save_motif(parse_motif({"name": "stir", "duration": 8, "path": {
+        "shape": "circle", "centre": [0.45, 0.0, 0.2], "size": 0.1, "period": 4}}), tmp_path / "motifs" / "stir.yaml")
+    (tmp_path / "Material.csv").write_text("Name,Motif,Args\nKeys,keys,speed:0.8\nStir,stir,None\n")
+    (tmp_path / "Sequence.csv").write_text("Material,Duration,Music,Lighting,Notes\nKeys,40,,,\nStir,16,,,\n")
+    show = compile_show(tmp_path)
+    report = lint_show(show)
+    assert report.ok, report.lines()
+    body = show.plans[0].body(np.array([0.0]))[0]
+    np.testing.assert_allclose(body, show.plans[0].cue.material.loaded.centre(), atol=1e-9)
