@@ -16,14 +16,7 @@ import time
 
 import numpy as np
 
-
-def _best(func, repeat: int = 3) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+from .bench_spine import _best
 
 
 def bench_ik() -> None:
@@ -34,8 +27,8 @@ def bench_ik() -> None:
     rng = np.random.default_rng(0)
     q = rng.uniform(-np.pi, np.pi, (200_000, 6))
     T = ur5e.fk(q)
-    ours = _best(lambda: ik.ik(T)) / len(T)
-    fk = _best(lambda: ur5e.fk(q)) / len(T)
+    ours = _best(lambda: ik.ik(T), 3) / len(T)
+    fk = _best(lambda: ur5e.fk(q), 3) / len(T)
     sub = T[:2000]
     loop = _best(lambda: [ik.ik(x) for x in sub], 1) / len(sub)
 
