@@ -1,4 +1,6 @@
-"""Notebook 06 in real JupyterLab (headless Chromium): pose with the sliders, press Capture key, get a motif."""
+"""Notebook 06 in real JupyterLab (headless Chromium): pose with the sliders, press Capture key.
+
+(nbmake runs the whole notebook; the motif made from captured keys is checked in test_keys_panel.)"""
 import json
 from pathlib import Path
 
@@ -10,9 +12,9 @@ def _index(fragment: str) -> int:
     return next(i for i, c in enumerate(cells) if c["cell_type"] == "code" and fragment in "".join(c["source"]))
 
 
-def test_capture_keys_with_the_button_and_turn_them_into_a_motif(jupyterlab):
-    imports, panel, fallback, motif = (_index("from breathless_kit import ik"), _index("capture_panel(capture)"),
-                                       _index("if not len(capture)"), _index('capture.motif("captured"'))
+def test_capture_keys_with_the_sliders_and_the_button(jupyterlab):
+    imports, panel, fallback = (_index("from breathless_kit import ik"), _index("capture_panel(capture)"),
+                                _index("if not len(capture)"))
     nb = jupyterlab.open(NB)
     try:
         for i in (imports, panel):
@@ -30,13 +32,10 @@ def test_capture_keys_with_the_button_and_turn_them_into_a_motif(jupyterlab):
         out = nb.wait_for_text(panel, "key 1 at t=3 s")
         tools = [line.split("tool at ")[1] for line in out.splitlines() if "tool at" in line]
         assert len(tools) == 2 and tools[0] != tools[1]           # the slider moved the second pose
-        for i in (fallback, motif):
-            nb.run_cell(i)
+        nb.run_cell(fallback)
         nb.wait_idle()
         text = nb.wait_for_text(fallback, "times [0.0, 3.0]")   # the two captured keys, nothing added
         assert "[0.0, 3.0, 6.0]" not in text
-        shown = nb.wait_for_text(motif, "lint: clean", timeout=60)
-        assert "captured: green against stage" in shown
         assert nb.errors() == []
     finally:
         nb.close()
