@@ -6,6 +6,8 @@ teach mode (``SimRobot.guide``) — a smooth move from where the arm is to her n
 with a slight tremor, settling before the end; each ``before("wait_for_tap", …)`` scripts
 a firm push (``SimRobot.push``) after her pause. When she has shown every pose she does
 not tap again, so the session ends on its time-out. On a real robot nothing is scripted.
+Same interface as the show's ``SimDancer`` (``before(kind, robot, seconds)``), so it also
+works as ``connect("sim", dancer=PosingDancer(...))`` where the simulator calls her itself.
 """
 from __future__ import annotations
 

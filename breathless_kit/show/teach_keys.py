@@ -43,7 +43,7 @@ def run(player, plan):
     if not path.exists():
         t0 = r.state().timestamp
         session = teach_keyframes(r, keys=int(a.get("keys", DEFAULT_KEYS)), pose_seconds=a.get("pose_seconds", 6.0),
-                                  tap_timeout=a.get("timeout", 10.0), dancer=player.dancer)
+                                  tap_timeout=a.get("timeout", 10.0), dancer=getattr(player, "dancer", None))
         elapsed = r.state().timestamp - t0
         findings, notes = [], []
         if len(session):
