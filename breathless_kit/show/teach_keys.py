@@ -27,6 +27,21 @@ def planned_seconds(args: dict) -> float:
     return 2.0 * keys * (args.get("pose_seconds", 6.0) + min(args.get("timeout", 10.0), 3.0))
 
 
+def _moved(player, position: float):
+    """Set the position in the cue (the runner's state, or its show clock where it has one)."""
+    clock = getattr(player, "clock", None)
+    if clock is not None and hasattr(clock, "moved"):
+        clock.moved(position=float(position))
+    else:
+        with player._lock:
+            player.state.position = float(position)
+
+
+def _position(player) -> float:
+    clock = getattr(player, "clock", None)
+    return float(clock.position if clock is not None and hasattr(clock, "moved") else player.state.position)
+
+
 def motif_path(player, plan):
     return player.state_path.with_name(f"{player.state_path.stem}.keys{plan.cue.index:03d}.yaml")
 
@@ -54,8 +69,7 @@ def run(player, plan):
                 save_motif(motif, path)
         player.log.write("teach_keys_recorded", cue=cue.index, keys=len(session), ok=path.exists(),
                          retimed=notes, findings=findings, seconds=round(elapsed, 3))
-        with player._lock:
-            player.state.position = min(float(elapsed), plan.body_duration)
+        _moved(player, min(float(elapsed), plan.body_duration))
         player._tick()
         player._save()
     if path.exists():
@@ -63,9 +77,8 @@ def run(player, plan):
         t, q = m.sample(player.show.rate)
         r.move_to(q[0])
         player._tick()
-        player._stream(t, q, player.state.position)
+        player._stream(t, q, _position(player))
     r.move_to(np.asarray(plan.q_start, dtype=float))
     player._tick()
-    with player._lock:
-        player.state.position = plan.body_duration
+    _moved(player, plan.body_duration)
     player._save()
