@@ -328,7 +328,7 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
                     p.add(f"joints.{jname}.terms[{k}].decay",
                           f"grows by e^{-term.decay * duration:.0f} over {duration:g} s; use a decay closer to 0")
     motion = None
-    if moving and not p.items:
+    if moving and not getattr(p, "items", p):  # problems so far (a list, or a .items list)
         from .keyframes import parse_motion
 
         motion = parse_motion(p, data, tempo=tempo, duration=duration, facing=facing)

@@ -364,7 +364,7 @@ def parse_path(p, data, *, tempo, duration, facing, start) -> PathMotion | None:
     cycles = p.number(spec.get("cycles", 1), "path.cycles", positive=True)
     if period is not None and period < MIN_PERIOD:
         p.add("path.period", f"{period:g} s is too short for the arm to follow; give at least {MIN_PERIOD:g} s")
-    if p.items or any(x is None for x in (c, sz, period, phase, R0, cycles)):
+    if getattr(p, "items", p) or any(x is None for x in (c, sz, period, phase, R0, cycles)):
         return None
     if duration is None:
         duration = period * cycles
