@@ -240,7 +240,7 @@ class PathMotion:
                             f"{self.name} crosses the {STATUS_NAMES[flag]} at t={a:.2f}–{b:.2f} s{again}: "
                             "move centre, tilt the plane or change rpy so the arm stays clear of it"))
         step = np.abs(np.diff(q, axis=0)).max(axis=1)
-        jump = step > 20 * max(np.median(step), 1e-3)
+        jump = (step > 20 * max(np.median(step), 1e-3)) & self.valid_ref[1:] & self.valid_ref[:-1]
         for a, b in self._spans(np.concatenate([[False], jump])):
             out.append(("singularity", a, b, float(step.max()), 0.0,
                         f"{self.name} changes IK branch at t={a:.2f} s (the joints jump): "

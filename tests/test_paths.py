@@ -81,6 +81,16 @@ def test_a_path_through_a_singularity_is_a_finding():
     m = path_motif(shape="line", centre=[0.0, 0.0, 0.45], size=0.3, duration=4)
     found = [f for f in lint_motif(m).findings if f.kind in ("singularity", "workspace")]
     assert found and all(f.hint.startswith("path (line)") for f in found)
+    assert any(f.hint.startswith("path (line) crosses the shoulder singularity at t=") for f in found)
+    # the tool held along joint 4's axis (wrist_2 at 0): the wrist singularity
+    q = ur5e.HOME.copy()
+    q[4] = 0.0
+    T = ur5e.fk(q)
+    wrist = path_motif(shape="circle", centre=T[:3, 3].tolist(), plane="sagittal", size=0.05, period=6,
+                       rpy=ik.rpy_of(T[:3, :3]).tolist(), duration=6)
+    hints = [f.hint for f in lint_motif(wrist).findings if f.kind == "singularity"]
+    assert hints and hints[0].startswith("path (circle) crosses the wrist singularity at t=0.00")
+    assert path_motif().motion.problems() == []            # a clear path has none
 
 
 def test_path_motif_saves_and_reads_back():
