@@ -5,7 +5,7 @@ Two tabs:
 - **Material** — ``Name, Motif, Args``: a named variant of a motif file in ``motifs/``
   or of a built-in section (:data:`BUILTINS`); ``Args`` is ``key:value,key:value`` or
   ``None`` (``speed:1.2`` scales time, ``amp:0.8`` amplitude, ``facing:dancer``,
-  ``seconds:6``).
+  ``seconds:6``, ``sync:beat`` starts the motion on a beat of the cue's song).
 - **Sequence** — ``Material, Duration, Music, Lighting, Notes``: the running order.
   ``Duration`` in seconds (``90``, ``1:30`` or ``1:00:00``; empty = until the operator's
   GO or a tap), ``Music`` an audio file next to the sheet (optional), ``Lighting`` free
@@ -27,10 +27,10 @@ from pathlib import Path
 from ..errors import UserError
 from ..motif import FACINGS, Motif, load_motif, motif_files, parse_facing
 
-BUILTINS = ("teach", "force_hold", "tug_of_war", "wait_for_tap", "still", "break")
+BUILTINS = ("teach", "force_hold", "tug_of_war", "wait_for_tap", "still", "break", "teach_keys")
 """Sections that are not motif files. ``still`` uses ``motifs/still.yaml`` when present."""
 
-MOTIF_ARGS = ("speed", "amp", "facing", "seconds")
+MOTIF_ARGS = ("speed", "amp", "facing", "seconds", "sync")
 BUILTIN_ARGS = {
     "teach": ("seconds",),            # seconds recorded, then replayed
     "force_hold": ("seconds", "damping"),
@@ -38,6 +38,7 @@ BUILTIN_ARGS = {
     "wait_for_tap": ("seconds", "threshold"),  # seconds = time-out
     "still": ("seconds",),
     "break": ("seconds",),
+    "teach_keys": ("keys", "pose_seconds", "timeout"),   # pose + tap per key, then replay (show/teach_keys.py)
 }
 MUSIC_SUFFIXES = (".wav", ".ogg", ".mp3", ".flac")
 MATERIAL_COLUMNS = ("Name", "Motif", "Args")
@@ -105,13 +106,18 @@ class Cue:
         seconds = m.args.get("seconds")
         if m.motif == "teach":
             return 2 * (seconds or TEACH_SECONDS)
+        if m.motif == "teach_keys":
+            from .teach_keys import planned_seconds
+
+            return planned_seconds(m.args)
         return seconds if seconds is not None else 30.0
 
     @property
     def open_ended(self) -> bool:
         """True when the cue ends on the operator's GO (or a tap) instead of a duration."""
         m = self.material
-        return self.duration is None and m.loaded is None and "seconds" not in m.args and m.motif != "teach"
+        return (self.duration is None and m.loaded is None and "seconds" not in m.args
+                and m.motif not in ("teach", "teach_keys"))
 
 
 @dataclass
@@ -380,6 +386,13 @@ def _materials(source, rows, library, folder, problem, problems) -> dict:
                 except ValueError:
                     problem("Material", n, "Args", f"facing:{value} is not one of {', '.join(FACINGS)} or an angle")
                     ok = False
+            elif key == "sync":   # sync:beat — the motion starts on a beat of the cue's song (show/sync.py)
+                if value != "beat":
+                    problem("Material", n, "Args", f"sync:{value}: the one sync is sync:beat (the motion starts "
+                            "on the next beat of the cue's song)")
+                    ok = False
+                else:
+                    args[key] = value
             else:
                 try:
                     x = float(value)
@@ -445,6 +458,10 @@ def _sequence(source, rows, materials, base, problem, problems, failed=frozenset
             if not music.is_file():
                 problem("Sequence", n, "Music", f"{raw!r}: no such file next to the sheet ({base})")
                 continue
+        if music is None and material.args.get("sync") == "beat":
+            problem("Sequence", n, "Music", f"empty, but {name!r} has sync:beat; give the cue a song, or drop "
+                    "sync:beat from its Args")
+            continue
         try:
             lighting, osc = parse_lighting(_cell(values, cols["Lighting"]))
         except ValueError as e:
