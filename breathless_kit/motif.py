@@ -10,6 +10,14 @@ Facing angles: back 0, dancer π/2, audience π, stage_left 3π/2. With ``tempo`
 ``freq = tempo / 60 / beats``. A joint left out of the file holds its
 :data:`DEFAULT_OFFSETS` value. Trajectories are ``(t, q)``: ``t`` shape ``(N,)`` in
 seconds, ``q`` shape ``(N, 6)`` in radians.
+
+Reading is bounded (:mod:`breathless_kit.limits`): a ``duration`` of at most 24 h
+(sampled and linted in chunks), ``freq`` at most 250 Hz (half the controller rate),
+amplitudes, decays and tempi within physical bounds, YAML through
+:func:`breathless_kit.safeyaml.load_yaml` (YAML 1.2 booleans, so ``name: yes`` is the
+text ``yes``; aliases and nesting limited). Problems are collected as typed
+:class:`~breathless_kit.problems.Problem` objects and decided by
+:func:`~breathless_kit.problems.decide`.
 """
 from __future__ import annotations
 
@@ -20,8 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
+from . import limits
 from .errors import MotifError
 from .expr import ExpressionError, format_angle, parse_number
+from .limits import shown
+from .problems import Problems, decide
 from .ur5e import HOME, JOINT_NAMES
 
 FACINGS = {"back": 0.0, "dancer": math.pi / 2, "audience": math.pi, "stage_left": 3 * math.pi / 2}
@@ -177,24 +188,26 @@ def parse_facing(value) -> tuple[float, str | None]:
 
 # --- reading -------------------------------------------------------------------------
 
-class _Problems:
-    def __init__(self, where: str):
-        self.where, self.items = where, []
+class _Problems(Problems):
+    """The motif validator's problems: typed, with the field path; plus number checks."""
 
     def add(self, field_path: str, message: str):
-        self.items.append(f"{self.where}: {field_path}: {message}" if field_path else f"{self.where}: {message}")
+        return super().add(message, field=field_path or None)
 
-    def number(self, value, field_path, positive=False, nonneg=False):
+    def number(self, value, field_path, positive=False, nonneg=False, most=None, unit=""):
         try:
             x = parse_number(value)
         except ExpressionError as e:
             self.add(field_path, str(e))
             return None
         if positive and x <= 0:
-            self.add(field_path, f"must be greater than 0, got {value!r}")
+            self.add(field_path, f"must be greater than 0, got {shown(value)}")
             return None
         if nonneg and x < 0:
-            self.add(field_path, f"must be 0 or more, got {value!r}")
+            self.add(field_path, f"must be 0 or more, got {shown(value)}")
+            return None
+        if most is not None and abs(x) > most:
+            self.add(field_path, f"{shown(value)} is beyond the {most:g}{unit} the kit allows; give a smaller value")
             return None
         return x
 
@@ -202,7 +215,8 @@ class _Problems:
         for k in mapping:
             if k not in allowed:
                 prefix = f"{field_path}." if field_path else ""
-                self.add(f"{prefix}{k}", f"unknown field; allowed: {', '.join(sorted(allowed))}")
+                self.add(f"{prefix}{shown(k) if not isinstance(k, str) else k[:60]}",
+                         f"unknown field; allowed: {', '.join(sorted(allowed))}")
 
 
 def parse_motif(data, source: str = "<motif>") -> Motif:
@@ -213,17 +227,17 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
     p.unknown(data, _TOP_FIELDS, "")
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
-        p.add("name", f"expected a non-empty text, got {name!r}")
+        p.add("name", f"expected a non-empty text, got {shown(name)}")
         name = "?"
     description = data.get("description", "") or ""
     if not isinstance(description, str):
-        p.add("description", f"expected text, got {description!r}")
+        p.add("description", f"expected text, got {shown(description)}")
         description = ""
     duration = None
     if "duration" not in data:
         p.add("duration", "missing; give the length in seconds (e.g. duration: 32)")
     else:
-        duration = p.number(data["duration"], "duration", positive=True)
+        duration = p.number(data["duration"], "duration", positive=True, most=limits.MAX_SHOW_SECONDS, unit=" s")
     facing, facing_label = FACINGS["audience"], "audience"
     if "facing" in data:
         try:
@@ -232,7 +246,7 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
             p.add("facing", str(e))
     tempo = None
     if data.get("tempo") is not None:
-        tempo = p.number(data["tempo"], "tempo", positive=True)
+        tempo = p.number(data["tempo"], "tempo", positive=True, most=limits.MAX_TEMPO, unit=" BPM")
     joints_in = data.get("joints")
     if joints_in is None:
         joints_in = {}
@@ -242,48 +256,52 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
         joints_in = {}
     joints: dict[str, JointMotion] = {}
     for jname, jdata in joints_in.items():
-        where = f"joints.{jname}"
+        where = f"joints.{jname if isinstance(jname, str) else shown(jname)}"
         if jname not in JOINT_NAMES:
             p.add(where, f"unknown joint; joints are {', '.join(JOINT_NAMES)}")
             continue
         if jdata is None:
             jdata = {}
         if not isinstance(jdata, dict):
-            p.add(where, f"expected a mapping with offset and terms, got {jdata!r}")
+            p.add(where, f"expected a mapping with offset and terms, got {shown(jdata)}")
             continue
         p.unknown(jdata, _JOINT_FIELDS, where)
         offset = DEFAULT_OFFSETS[jname]
         if "offset" in jdata:
-            offset = p.number(jdata["offset"], f"{where}.offset")
+            offset = p.number(jdata["offset"], f"{where}.offset", most=limits.MAX_AMPLITUDE, unit=" rad")
         terms_in = jdata.get("terms") or []
         if not isinstance(terms_in, list):
-            p.add(f"{where}.terms", f"expected a list of terms like {{amp: 0.3, freq: 0.25}}, got {terms_in!r}")
+            p.add(f"{where}.terms", f"expected a list of terms like {{amp: 0.3, freq: 0.25}}, got {shown(terms_in)}")
             terms_in = []
         terms = []
         for k, tdata in enumerate(terms_in):
             tw = f"{where}.terms[{k}]"
             if not isinstance(tdata, dict):
-                p.add(tw, f"expected a mapping like {{amp: 0.3, freq: 0.25, phase: 0}}, got {tdata!r}")
+                p.add(tw, f"expected a mapping like {{amp: 0.3, freq: 0.25, phase: 0}}, got {shown(tdata)}")
                 continue
             p.unknown(tdata, _TERM_FIELDS, tw)
-            amp = p.number(tdata["amp"], f"{tw}.amp") if "amp" in tdata else None
+            amp = p.number(tdata["amp"], f"{tw}.amp", most=limits.MAX_AMPLITUDE, unit=" rad") if "amp" in tdata else None
             if "amp" not in tdata:
                 p.add(f"{tw}.amp", "missing; the amplitude in radians (e.g. amp: 0.3)")
             freq = beats = None
             if "freq" in tdata and "beats" in tdata:
                 p.add(tw, "give freq or beats, not both")
             elif "freq" in tdata:
-                freq = p.number(tdata["freq"], f"{tw}.freq", nonneg=True)
+                freq = p.number(tdata["freq"], f"{tw}.freq", nonneg=True, most=limits.MAX_FREQ, unit=" Hz")
             elif "beats" in tdata:
                 beats = p.number(tdata["beats"], f"{tw}.beats", positive=True)
                 if "tempo" not in data or data.get("tempo") is None:
                     p.add(f"{tw}.beats", "needs a tempo (BPM) at the top of the file, or give freq in Hz")
                 elif beats is not None and tempo is not None:
                     freq = tempo / 60.0 / beats
+                    if freq > limits.MAX_FREQ:
+                        p.add(f"{tw}.beats", f"{beats:g} beats at {tempo:g} BPM is {freq:.3g} Hz, beyond the "
+                              f"{limits.MAX_FREQ:g} Hz the kit allows; give more beats per cycle")
+                        freq = None
             else:
                 p.add(f"{tw}.freq", "missing; the frequency in Hz (e.g. freq: 0.25), or beats with a tempo")
-            phase = p.number(tdata.get("phase", 0), f"{tw}.phase")
-            decay = p.number(tdata.get("decay", 0), f"{tw}.decay")
+            phase = p.number(tdata.get("phase", 0), f"{tw}.phase", most=1e6, unit=" rad")
+            decay = p.number(tdata.get("decay", 0), f"{tw}.decay", most=limits.MAX_DECAY, unit=" 1/s")
             if None not in (amp, freq, phase, decay):
                 terms.append(Term(amp=amp, freq=freq, phase=phase, decay=decay, beats=beats))
         if offset is not None:
@@ -294,8 +312,7 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
                 if term.decay < 0 and -term.decay * duration > 20:
                     p.add(f"joints.{jname}.terms[{k}].decay",
                           f"grows by e^{-term.decay * duration:.0f} over {duration:g} s; use a decay closer to 0")
-    if p.items:
-        raise MotifError("\n".join(p.items))
+    decide(p, MotifError)
     explicit = frozenset(joints)
     for j in JOINT_NAMES:
         joints.setdefault(j, JointMotion(offset=DEFAULT_OFFSETS[j]))
@@ -306,24 +323,17 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
 
 def load_motif(path) -> Motif:
     """Read and validate one motif file (YAML). Errors name the file and the field."""
-    import yaml
+    from .files import read_text_bounded
+    from .safeyaml import YamlError, load_yaml
 
     path = Path(path)
     if path.is_dir():
         raise MotifError(f"{path}: is a folder; give a motif file (or use load_motifs for a folder)")
+    text = read_text_bounded(path, limits.MAX_TEXT_BYTES, "motif file", MotifError)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise MotifError(f"{path}: no such motif file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise MotifError(f"{path}: cannot be read ({e})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(e, "problem", None) or str(e)
-        raise MotifError(f"{path}: not valid YAML{at}: {problem}") from None
+        data = load_yaml(text, source=str(path))
+    except YamlError as e:
+        raise MotifError(str(e)) from None
     return parse_motif(data, source=str(path))
 
 
@@ -401,9 +411,6 @@ def dump_motif(motif: Motif) -> str:
 
 def save_motif(motif: Motif, path) -> Path:
     """Write a motif file (atomically: a half-written file never replaces a good one)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(dump_motif(motif), encoding="utf-8")
-    tmp.replace(path)
-    return path
+    from .files import atomic_write_text
+
+    return atomic_write_text(path, dump_motif(motif))
