@@ -1,13 +1,18 @@
 """The ``breathless`` command. Each area of the kit registers its own subcommands.
 
 Exit status: 0 done / clean, 1 findings (lint), 2 unusable input (a one-line
-message naming the file, the field and the fix; never a traceback).
+message naming the file, the field and the fix; never a traceback), 130 stopped by
+Ctrl-C. When the reader of the output goes away (``breathless lint … | head``) the
+command ends quietly with the status it would have had (141 if it was still writing
+its report, as a shell reports a command ended by SIGPIPE). Input beyond the kit's
+budgets (:mod:`breathless_kit.limits`) is unusable input.
 """
 from __future__ import annotations
 
 import argparse
 import importlib
 import math
+import os
 import sys
 
 from .errors import UserError
@@ -44,8 +49,11 @@ def _cmd_sample(args) -> int:
     from .motif import load_motif
     from .trajectory import CSV_HEADER, save_trajectory
 
+    from .files import check_output
+
     if not math.isfinite(args.rate) or args.rate <= 0:
         raise UserError(f"--rate must be a positive number of samples per second, got {args.rate:g}")
+    check_output(args.output, "-o", (".csv", ".npy"))
     motif = load_motif(args.motif)
     n = motif.duration * args.rate
     if n > MAX_SAMPLES:
@@ -89,13 +97,38 @@ def main(argv=None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()
+        return status
+    except BrokenPipeError:
+        return _pipe_closed()
     except UserError as e:
-        print(f"breathless {args.command}: error: {e}", file=sys.stderr)
+        _error(args.command, e)
         return e.exit_code
+    except (RecursionError, MemoryError) as e:   # input beyond a budget a reader did not bound
+        _error(args.command, f"the input is too large or too deeply nested to read ({type(e).__name__}); "
+                             "see the budgets in the README (Limits)")
+        return 2
     except KeyboardInterrupt:
         print(f"breathless {args.command}: stopped", file=sys.stderr)
         return 130
+
+
+def _error(command, e):
+    try:
+        print(f"breathless {command}: error: {e}", file=sys.stderr)
+    except BrokenPipeError:
+        pass
+
+
+def _pipe_closed() -> int:
+    """The reader of standard output went away: end quietly (no traceback from the final flush)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):   # stdout replaced (tests, notebooks)
+        pass
+    return 141
 
 
 if __name__ == "__main__":

@@ -8,7 +8,11 @@ Formats (chosen by the file ending):
 - ``.npy`` — an N×7 float array, t in column 0.
 
 Reading validates: a clear :class:`TrajectoryError` names the file, the row and the
-fix for NaN, too few columns, fewer than two samples or time that goes backwards.
+fix for NaN, too few columns, fewer than two samples, time that goes backwards,
+complex or non-numeric ``.npy`` arrays. Files are read in chunks of ``CHUNK_ROWS``
+rows (:func:`trajectory_chunks`; ``.npy`` memory-mapped), so a 10⁷-row CSV is linted
+in bounded memory; :func:`load_trajectory` holds at most :data:`MAX_TAKE_ROWS` samples.
+Writing is atomic (a temporary file beside the target, renamed over it).
 """
 from __future__ import annotations
 
@@ -18,76 +22,142 @@ from pathlib import Path
 import numpy as np
 
 from .errors import TrajectoryError
+from .limits import CHUNK_ROWS, MAX_LINE_CHARS, MAX_TAKE_SECONDS, shown
 from .ur5e import JOINT_NAMES
 
 CSV_HEADER = ",".join(("t",) + JOINT_NAMES)
 TRAJECTORY_SUFFIXES = (".csv", ".txt", ".npy")
+MAX_TAKE_ROWS = int(MAX_TAKE_SECONDS * 500)
+"""Most samples :func:`load_trajectory` holds in memory: one hour at 500 Hz (≈ 100 MB)."""
 
 
-def load_trajectory(path, allow_repeated_times: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def load_trajectory(path, allow_repeated_times: bool = False,
+                    max_rows: int = MAX_TAKE_ROWS) -> tuple[np.ndarray, np.ndarray]:
     """Read a trajectory file; returns ``(t, q)``. See the module docstring for formats.
 
     ``allow_repeated_times`` admits equal consecutive stamps (raw teach recordings);
-    time must never go backwards.
+    time must never go backwards. ``max_rows`` bounds what is held in memory (a file
+    longer than that is linted with :func:`trajectory_chunks`, not loaded whole).
     """
+    ts, qs, n = [], [], 0
+    for t, q in trajectory_chunks(path, allow_repeated_times):
+        n += t.size
+        if n > max_rows:
+            raise TrajectoryError(
+                f"{path}: more than {max_rows} samples ({max_rows / 500 / 60:.0f} min at 500 Hz), more than one "
+                "take may hold in memory; cut it into shorter files or put it in a cue sheet")
+        ts.append(t)
+        qs.append(q)
+    if n < 2:
+        raise TrajectoryError(f"{path}: needs at least two samples, got {n}")
+    return np.concatenate(ts), np.concatenate(qs)
+
+
+def trajectory_chunks(path, allow_repeated_times: bool = False, chunk: int = CHUNK_ROWS):
+    """The file as validated ``(t, q)`` chunks of at most ``chunk`` rows, in order, read
+    incrementally (bounded memory whatever the file's length). Raises :class:`TrajectoryError`
+    naming the row, as :func:`load_trajectory` does; fewer than two samples is an error."""
     path = Path(path)
     if not path.exists():
         raise TrajectoryError(f"{path}: no such file")
+    if path.is_dir():
+        raise TrajectoryError(f"{path}: is a folder; give a trajectory file (.csv, .txt or .npy)")
     suffix = path.suffix.lower()
     if suffix == ".npy":
-        try:
-            data = np.load(path, allow_pickle=False)
-        except Exception as e:  # numpy raises several kinds for a bad file
-            raise TrajectoryError(f"{path}: not a readable .npy array ({e})") from None
-        data = np.asarray(data)
-        if data.ndim != 2 or data.shape[1] != 7:
-            raise TrajectoryError(f"{path}: expected an N×7 array (t and six joints), got shape {data.shape}")
-        first_row = 0
+        blocks = _npy_blocks(path, chunk)
     elif suffix in (".csv", ".txt"):
-        data, first_row = _read_text(path, suffix)
+        blocks = _text_blocks(path, suffix, chunk)
     else:
         raise TrajectoryError(f"{path}: unknown trajectory format {suffix!r}; use .csv, .txt or .npy")
+    last_t, total = None, 0
+    for first_row, data in blocks:
+        _validate(path, data, first_row, allow_repeated_times, last_t)
+        if data.shape[0]:
+            last_t = (data[-1, 0], first_row + data.shape[0] - 1)
+            total += data.shape[0]
+            yield data[:, 0].copy(), data[:, 1:].copy()
+    if total < 2:
+        raise TrajectoryError(f"{path}: needs at least two samples, got {total}")
+
+
+def _npy_blocks(path: Path, chunk: int):
     try:
-        data = data.astype(float)
-    except (TypeError, ValueError):
-        raise TrajectoryError(f"{path}: values must be numbers") from None
-    _validate(path, data, first_row, allow_repeated_times)
-    return data[:, 0].copy(), data[:, 1:].copy()
+        data = np.load(path, allow_pickle=False, mmap_mode="r")
+    except Exception as e:  # numpy raises several kinds for a bad file
+        raise TrajectoryError(f"{path}: not a readable .npy array ({shown(str(e))}); save it with numpy.save") from None
+    if np.iscomplexobj(data):
+        raise TrajectoryError(f"{path}: complex numbers ({data.dtype}); save the real angles in radians")
+    if data.dtype.kind not in "fiub":
+        raise TrajectoryError(f"{path}: expected numbers, got an array of {data.dtype}; save a float N×7 array")
+    if data.ndim != 2 or data.shape[1] != 7:
+        raise TrajectoryError(f"{path}: expected an N×7 array (t and six joints), got shape {data.shape}")
+    for i in range(0, data.shape[0], chunk):
+        yield i, np.asarray(data[i:i + chunk], dtype=float)
 
 
-def _read_text(path: Path, suffix: str):
+def _text_blocks(path: Path, suffix: str, chunk: int):
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as e:
-        raise TrajectoryError(f"{path}: cannot be read ({e})") from None
-    rows, first_row = [], 1
-    sep = "," if suffix == ".csv" else None
-    start = 0
-    if suffix == ".csv":
-        if not lines:
-            raise TrajectoryError(f"{path}: empty file; expected the header {CSV_HEADER}")
-        header = [h.strip() for h in lines[0].split(",")]
-        if header != CSV_HEADER.split(","):
-            raise TrajectoryError(f"{path}: row 1: expected the header {CSV_HEADER}, got {lines[0].strip()!r}")
-        start, first_row = 1, 2
-    for i, line in enumerate(lines[start:], start=start + 1):
-        if not line.strip():
-            continue
-        parts = line.split(sep)
-        if len(parts) != 7:
-            raise TrajectoryError(f"{path}: row {i}: expected 7 values (t and six joints), got {len(parts)}")
-        try:
-            rows.append([float(x) for x in parts])
-        except ValueError:
-            raise TrajectoryError(f"{path}: row {i}: values must be numbers, got {line.strip()!r}") from None
-    if not rows:
-        return np.zeros((0, 7)), first_row
-    return np.array(rows), first_row
+        f = path.open("r", encoding="utf-8", newline=None)
+    except OSError as e:
+        raise TrajectoryError(f"{path}: cannot be read ({e.strerror or e})") from None
+    with f:
+        sep = "," if suffix == ".csv" else None
+        row = 0
+
+        def line():
+            nonlocal row
+            try:
+                text = f.readline(MAX_LINE_CHARS + 1)
+            except UnicodeDecodeError as e:
+                raise TrajectoryError(f"{path}: row {row + 1}: not UTF-8 text ({e.reason}); save it as UTF-8") from None
+            if len(text) > MAX_LINE_CHARS and not text.endswith("\n"):
+                raise TrajectoryError(f"{path}: row {row + 1}: longer than {MAX_LINE_CHARS} characters; "
+                                      "a row is t and six joint angles")
+            row += 1
+            return text
+
+        if suffix == ".csv":
+            head = line()
+            if not head:
+                raise TrajectoryError(f"{path}: empty file; expected the header {CSV_HEADER}")
+            header = [h.strip() for h in head.lstrip("\ufeff").split(",")]
+            if header != CSV_HEADER.split(","):
+                raise TrajectoryError(f"{path}: row 1: expected the header {CSV_HEADER}, got {shown(head.strip())}")
+        while True:
+            rows, first = [], None
+            while len(rows) < chunk:
+                text = line()
+                if not text:
+                    break
+                if not text.strip():
+                    continue
+                parts = text.split(sep)
+                if len(parts) != 7:
+                    raise TrajectoryError(f"{path}: row {row}: expected 7 values (t and six joints), got {len(parts)}")
+                if first is None:
+                    first = row
+                rows.append((row, parts))
+            if not rows:
+                return
+            try:
+                data = np.array([[float(x) for x in parts] for _, parts in rows])
+            except ValueError:
+                for r, parts in rows:
+                    try:
+                        [float(x) for x in parts]
+                    except ValueError:
+                        raise TrajectoryError(f"{path}: row {r}: values must be numbers, got "
+                                              f"{shown((sep or ' ').join(p.strip() for p in parts))}") from None
+                raise
+            rownums = np.array([r for r, _ in rows])
+            if rownums[-1] - rownums[0] != len(rows) - 1:   # blank lines inside: validate row by row
+                for k in range(len(rows)):
+                    yield int(rownums[k]), data[k:k + 1]
+            else:
+                yield first, data
 
 
-def _validate(path, data, first_row, allow_repeated_times):
-    if len(data) < 2:
-        raise TrajectoryError(f"{path}: needs at least two samples, got {len(data)}")
+def _validate(path, data, first_row, allow_repeated_times, last=None):
     bad = ~np.isfinite(data)
     if bad.any():
         r, c = np.argwhere(bad)[0]
@@ -95,12 +165,16 @@ def _validate(path, data, first_row, allow_repeated_times):
         raise TrajectoryError(
             f"{path}: row {r + first_row}, column {col[c]}: {data[r, c]} is not a number; "
             f"{int(bad.any(axis=1).sum())} row(s) affected: remove or re-record them")
-    dt = np.diff(data[:, 0])
+    if data.shape[0] == 0:
+        return
+    tt = data[:, 0] if last is None else np.concatenate([[last[0]], data[:, 0]])
+    dt = np.diff(tt)
     back = np.flatnonzero(dt < 0 if allow_repeated_times else dt <= 0)
     if back.size:
-        r = back[0] + 1
+        k = back[0] + (1 if last is None else 0)       # index into data
+        prev = data[k - 1, 0] if k > 0 else last[0]
         raise TrajectoryError(
-            f"{path}: row {r + first_row}: time {data[r, 0]:g} s does not increase after {data[r - 1, 0]:g} s; "
+            f"{path}: row {k + first_row}: time {data[k, 0]:g} s does not increase after {prev:g} s; "
             "times must increase (use `breathless clean` on raw recordings)")
 
 
@@ -112,16 +186,19 @@ def save_trajectory(path, t, q) -> Path:
     if q.shape != (t.size, 6):
         raise ValueError(f"q must have shape ({t.size}, 6), got {q.shape}")
     data = np.column_stack([t, q])
-    path.parent.mkdir(parents=True, exist_ok=True)
     suffix = path.suffix.lower()
-    if suffix == ".npy":
-        np.save(path, data)
-    elif suffix == ".csv":
-        np.savetxt(path, data, delimiter=",", header=CSV_HEADER, comments="", fmt="%.9g")
-    elif suffix == ".txt":
-        np.savetxt(path, data, fmt="%.9g")
-    else:
+    if suffix not in TRAJECTORY_SUFFIXES:
         raise TrajectoryError(f"{path}: unknown trajectory format {suffix!r}; use .csv, .txt or .npy")
+    from .files import atomic_path
+
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as f:
+            if suffix == ".npy":
+                np.save(f, data)
+            elif suffix == ".csv":
+                np.savetxt(f, data, delimiter=",", header=CSV_HEADER, comments="", fmt="%.9g")
+            else:
+                np.savetxt(f, data, fmt="%.9g")
     return path
 
 

@@ -270,11 +270,10 @@ class Robot:
         command), moving as the trajectory starts: use :meth:`move_to_start` first. A
         trajectory cut into chunks plays seamlessly chunk after chunk.
         """
+        from ..options import check_servo
+
+        check_servo(lookahead, gain, prefix="")   # before anything is sent
         t, q = check_trajectory(t, q)
-        if not 0.03 <= lookahead <= 0.2:
-            raise UserError(f"lookahead {lookahead:g} s: servoJ accepts 0.03–0.2 s")
-        if not 100 <= gain <= 2000:
-            raise UserError(f"gain {gain:g}: servoJ accepts 100–2000")
         here = self._start_q()
         gap = np.abs(q[0] - here)
         if gap.max() > START_TOLERANCE:
@@ -292,8 +291,10 @@ class Robot:
         a stream whose first sample is ``q_target``: the transition's last sample is left
         for that stream to send. :meth:`move_to_start` works them out for a trajectory.
         """
+        from ..options import check_servo
         from ..safety import transition
 
+        check_servo(lookahead, gain, prefix="")
         q_target = np.asarray(q_target, dtype=float).reshape(6)
         moving = qd_target is not None and np.abs(qd_target).max() > 1e-9
         s = self.state()

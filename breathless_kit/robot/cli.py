@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from ..errors import UserError
@@ -60,18 +61,40 @@ def _robot_args(p):
     p.add_argument("--profile", default="stage", help="safety profile: stage (default) or ur5e")
 
 
-def _load(source: str):
+def _check_options(args, lookahead=None, gain=None):
+    """Every option, before anything loads, connects or moves (exit 2 on a bad one)."""
+    from ..files import check_output
+    from ..options import check_robot, check_servo
+    from ..safety.profiles import get_profile
+
+    check_robot("--robot", args.robot)
+    get_profile(args.profile)
+    check_servo(lookahead, gain)
+    check_output(getattr(args, "stats", None), "--stats", (".json",))
+
+
+def _load(source: str, seconds: float | None = None):
+    from ..limits import MAX_TAKE_SECONDS
     from ..motif import load_motif
+    from ..options import check_take
     from ..trajectory import TRAJECTORY_SUFFIXES, load_trajectory
 
     path = Path(source)
     suffix = path.suffix.lower()
     if suffix in (".yaml", ".yml"):
         motif = load_motif(path)
-        t, q = motif.sample(500)
+        length = min(motif.duration, seconds if seconds is not None else math.inf)
+        if length > MAX_TAKE_SECONDS:
+            raise UserError(f"{source}: {motif.duration:g} s is longer than the {MAX_TAKE_SECONDS:g} s one play "
+                            "streams; give --seconds, or put it in a cue sheet (breathless show)")
+        import dataclasses
+
+        motif_cut = dataclasses.replace(motif, duration=length)   # sample only what plays
+        t, q = motif_cut.sample(500)
         return t, q, motif, False
     if suffix in TRAJECTORY_SUFFIXES:
         t, q = load_trajectory(path, allow_repeated_times=(suffix == ".txt"))
+        check_take(source, t)
         return t, q, None, suffix == ".txt"
     raise UserError(f"{source}: give a motif (.yaml) or a trajectory (.csv, .txt, .npy)")
 
@@ -80,12 +103,13 @@ def _cmd_play(args) -> int:
     import numpy as np
 
     from ..safety import clean_recording, enforce, lint
-    from .connect import connect, parse_robot
+    from .connect import connect
 
-    parse_robot(args.robot)
-    t, q, motif, recording = _load(args.source)
+    _check_options(args, args.lookahead, args.gain)
     if args.seconds is not None:
         _positive("--seconds", args.seconds)
+    t, q, motif, recording = _load(args.source, args.seconds)
+    if args.seconds is not None:
         keep = t <= t[0] + args.seconds + 1e-9
         t, q = t[keep], q[keep]
     if recording or (t.size > 1 and np.ptp(np.diff(t)) > 1e-6):
@@ -99,8 +123,9 @@ def _cmd_play(args) -> int:
         robot.stop()
     figures = stats.to_dict()
     if args.stats:
-        Path(args.stats).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.stats).write_text(json.dumps(figures, indent=2) + "\n")
+        from ..files import atomic_write_text
+
+        atomic_write_text(args.stats, json.dumps(figures, indent=2) + "\n")
     print(f"played {figures['samples_sent']} samples ({figures['duration_s']:.2f} s) on {args.robot}: "
           f"period p99 {figures['period_ms']['p99']:.3f} ms, {figures['deadline_misses']} deadline misses, "
           f"max tracking error {figures['max_tracking_error_rad']:.4f} rad")
@@ -127,27 +152,34 @@ def _cmd_detect_tap(args) -> int:
 
 def _cmd_teach(args) -> int:
     from .connect import connect
-    from .teach import record
+    from .teach import save_recording_safely
 
-    if Path(args.output).suffix.lower() != ".txt":
-        raise UserError(f"-o {args.output}: recordings are saved as .txt (t and six joints per line)")
-    _positive("--seconds", args.seconds)
+    from ..files import check_output
+    from ..options import check_seconds
+
+    check_output(args.output, "-o", (".txt",))
+    _check_options(args)
+    check_seconds("--seconds", args.seconds)
     with connect(args.robot, profile=args.profile) as robot:
         if robot.name == "sim":
             from .sim import hand_guiding
 
             robot.guide(*hand_guiding(args.seconds))
-        t, q = record(robot, args.seconds, args.output)
-    print(f"{args.output}: {t.size} samples, {t[-1]:.2f} s recorded on {args.robot}")
+        t, q = robot.teach(args.seconds)
+    saved = save_recording_safely(args.output, t, q)
+    print(f"{saved}: {t.size} samples, {t[-1]:.2f} s recorded on {args.robot}")
     return 0
 
 
 def _cmd_replay(args) -> int:
-    from .connect import connect, parse_robot
+    from .connect import connect
     from .teach import load_recording, prepare_replay
 
-    parse_robot(args.robot)
+    _check_options(args, None, args.gain)
     t, q = load_recording(args.recording)
+    from ..options import check_take
+
+    check_take(args.recording, t)
     tc, qc, _ = prepare_replay(t, q, args.profile, source=args.recording)
     with connect(args.robot, profile=args.profile) as robot:
         _governed(robot, robot.move_to_start, tc, qc)

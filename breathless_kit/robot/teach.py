@@ -26,6 +26,31 @@ def save_recording(path, t, q) -> Path:
     return save_trajectory(path, t, q)
 
 
+def save_recording_safely(path, t, q, beside=None) -> Path:
+    """Save a recording; if ``path`` fails (a full disk, a folder removed meanwhile) save it
+    beside ``beside`` (the show's state file) or in the working folder, and say where on
+    standard error: a dancer's recording is never lost. Returns where it was written."""
+    import sys
+    import time
+
+    try:
+        return save_recording(path, t, q)
+    except (OSError, UserError) as e:
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        folders = [Path(beside).parent] if beside else []
+        folders += [Path.cwd(), Path.home(), Path("/tmp")]
+        for folder in folders:
+            rescue = folder / f"teach-rescued-{stamp}.txt"
+            try:
+                save_trajectory(rescue, t, q)
+            except OSError:
+                continue
+            print(f"warning: could not save the recording to {path} ({getattr(e, 'strerror', None) or e}); "
+                  f"saved it to {rescue} instead", file=sys.stderr)
+            return rescue
+        raise
+
+
 def load_recording(path) -> tuple[np.ndarray, np.ndarray]:
     """Read a recording (.txt, .csv or .npy); repeated stamps are allowed (raw teach data)."""
     return load_trajectory(path, allow_repeated_times=True)
@@ -52,7 +77,7 @@ def record(robot, seconds: float, path=None) -> tuple[np.ndarray, np.ndarray]:
         raise UserError(f"-o {path}: recordings are saved as .txt (t and six joints per line)")
     t, q = robot.teach(seconds)
     if path is not None:
-        save_recording(path, t, q)
+        save_recording_safely(path, t, q)
     return t, q
 
 

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from ..errors import UserError
+from ..files import check_output
 
 MOTIF_SUFFIXES = (".yaml", ".yml")
 TRAJECTORY_SUFFIXES = (".csv", ".txt", ".npy")
@@ -33,12 +34,13 @@ def register(sub):
 
 
 def _is_sheet(path: Path) -> bool:
+    """An .xlsx, a tab's CSV export, or a folder holding one (a missing twin tab is the sheet's error to name)."""
     if path.suffix.lower() == ".xlsx":
         return True
+    tab = ("Material.csv", "Sequence.csv")
     if path.is_dir():
-        names = [f.name for f in path.glob("*.csv")]
-        return any(n.endswith("Material.csv") for n in names) and any(n.endswith("Sequence.csv") for n in names)
-    return False
+        return any(f.name.endswith(tab) for f in path.glob("*.csv"))
+    return path.suffix.lower() == ".csv" and path.name.endswith(tab)
 
 
 def lint_path(path, profile="stage") -> list:
@@ -47,8 +49,8 @@ def lint_path(path, profile="stage") -> list:
     ``report`` has ``ok`` and ``to_dict()``; ``lines`` are the readable lines to print.
     """
     from ..motif import load_motif, motif_files
-    from ..trajectory import load_trajectory
-    from .lint import lint, lint_motif
+    from ..trajectory import trajectory_chunks
+    from .lint import lint_chunks, lint_motif
 
     path = Path(path)
     if not path.exists():
@@ -74,8 +76,8 @@ def lint_path(path, profile="stage") -> list:
         report = lint_motif(load_motif(path), profile, source=str(path))
     elif suffix in TRAJECTORY_SUFFIXES:
         recording = suffix == ".txt"
-        t, q = load_trajectory(path, allow_repeated_times=recording)
-        report = lint(t, q, profile, recording=recording, source=str(path))
+        report = lint_chunks(trajectory_chunks(path, allow_repeated_times=recording), profile,
+                             recording=recording, source=str(path))   # in chunks: any length, bounded memory
     else:
         raise UserError(f"{path}: cannot lint a {suffix or 'file without ending'}; give a motif (.yaml), "
                         "a trajectory (.csv, .txt, .npy) or a cue sheet (.xlsx or a folder of CSVs)")
@@ -115,17 +117,20 @@ def _cmd_clean(args) -> int:
     get_profile(args.profile)
     if not 0 < args.max_deviation <= 0.02:
         raise UserError(f"--max-deviation {args.max_deviation:g}: give a value above 0 and at most 0.02 rad")
-    if not (0 < args.rate < float("inf")):
-        raise UserError(f"--rate {args.rate:g}: give a positive rate in Hz")
-    out = Path(args.output)
-    if out.suffix.lower() not in TRAJECTORY_SUFFIXES:
-        raise UserError(f"-o {out}: give a .csv, .txt or .npy file")
+    from ..options import check_rate, check_take
+
+    check_rate("--rate", args.rate)
+    out = check_output(args.output, "-o", TRAJECTORY_SUFFIXES)
     t, q = load_trajectory(args.recording, allow_repeated_times=True)
+    check_take(args.recording, t)
     (tc, qc), info = clean(t, q, args.max_deviation, args.rate, args.profile)
-    save_trajectory(out, tc, qc)
     report = lint(tc, qc, args.profile, source=str(out))
+    if report.ok:   # a cleaned recording that fails its own lint is not written
+        save_trajectory(out, tc, qc)
     print(f"{args.recording}: {info.samples_in} samples, {info.readings} distinct readings; smoothed "
           f"(σ {info.sigma * 1000:.0f} ms, within {info.deviation:.4f} rad of the recording), ramps "
           f"{info.ramp_in:.2f} s in / {info.ramp_out:.2f} s out")
     print(report.summary())
+    if not report.ok:
+        print(f"{out}: not written (the cleaned recording does not pass the lint)", file=sys.stderr)
     return 0 if report.ok else 1

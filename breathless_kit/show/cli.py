@@ -54,15 +54,35 @@ def register(sub):
 
 
 def _state_paths(args):
+    from ..files import check_output
+
     name = Path(args.sheet).stem.replace(" ", "_") or "show"
-    state = Path(args.state) if args.state else Path("out") / "show" / name / "state.json"
-    log = Path(args.log) if args.log else state.with_name("show.jsonl")
+    state = check_output(args.state or Path("out") / "show" / name / "state.json", "--state", (".json",))
+    log = check_output(args.log or state.with_name("show.jsonl"), "--log", (".jsonl", ".json", ".log"))
     state.parent.mkdir(parents=True, exist_ok=True)
     return state, log
 
 
+def _check_show_options(args):
+    """Every option of ``show`` / ``rehearse`` before the sheet compiles or anything connects."""
+    import sys
+
+    from ..options import check_hostport, check_port, check_robot, check_text, exposed_host_warning
+    from ..safety.profiles import get_profile
+
+    check_robot("--robot", getattr(args, "robot", "sim"))
+    get_profile(getattr(args, "profile", "stage"))
+    check_port("--display", args.display)
+    check_hostport("--osc", args.osc)
+    host = check_text("--display-host", getattr(args, "display_host", "127.0.0.1"))
+    if args.display is not None:
+        warning = exposed_host_warning(host, args.display or "PORT")
+        if warning:
+            print(warning, file=sys.stderr)
+
+
 def _cmd_show(args) -> int:
-    from ..robot import connect, parse_robot
+    from ..robot import connect
     from .audio import Player
     from .compile import compile_show
     from .console import run_console
@@ -70,10 +90,10 @@ def _cmd_show(args) -> int:
     from .lighting import Lighting
     from .runner import Runner
 
-    parse_robot(args.robot)
+    _check_show_options(args)
+    state, log = _state_paths(args)
     lighting = Lighting(args.osc)
     show = compile_show(args.sheet, profile=args.profile)
-    state, log = _state_paths(args)
     if args.restart:
         state.unlink(missing_ok=True)
     s = show.summary()
@@ -97,6 +117,15 @@ def _cmd_show(args) -> int:
 
 
 def _cmd_rehearse(args) -> int:
+    from ..files import check_output
+    from ..options import check_seed
+    from .rehearse import parse_faults
+
+    _check_show_options(args)
+    check_seed("--seed", args.seed)
+    parse_faults(args.faults)
+    check_output(args.report, "--report", (".json",))
+    check_output(args.workdir, "--workdir", folder=True)
     from .rehearse import rehearse
 
     rep = rehearse(args.sheet, fast=args.fast, faults=args.faults, seed=args.seed, report=args.report,
@@ -111,10 +140,12 @@ def _cmd_rehearse(args) -> int:
 
 
 def _cmd_notebook(args) -> int:
-    from ..robot import parse_robot
+    from ..files import check_output
+    from ..options import check_robot
     from .notebook import write_notebook
 
-    parse_robot(args.robot)
+    check_robot("--robot", args.robot)
+    check_output(args.output, "-o", (".ipynb",))
     out = write_notebook(args.sheet, args.output, robot=args.robot)
     print(f"{out}: live-show notebook for {args.sheet} (robot {args.robot})")
     return 0

@@ -60,6 +60,11 @@ def parse_faults(text: str | None) -> dict:
         except ValueError:
             raise UserError(f"--faults {text}: {part.strip()!r} needs a count, e.g. {kind}:2") from None
         out[kind] = out.get(kind, 0) + count
+    from ..limits import MAX_FAULTS
+
+    if sum(out.values()) > MAX_FAULTS:
+        raise UserError(f"--faults {text[:80]}: {sum(out.values())} faults, more than the {MAX_FAULTS} one "
+                        "rehearsal injects; give fewer")
     return out
 
 
