@@ -70,3 +70,9 @@ def shown(value, limit: int = MAX_MESSAGE_CHARS) -> str:
     r.maxlong = 40
     text = r.repr(value)
     return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def cut(text, limit: int = MAX_MESSAGE_CHARS) -> str:
+    """``str(text)`` cut to ``limit`` characters (with ``…``) for a message."""
+    text = str(text)
+    return text if len(text) <= limit else text[: limit - 1] + "…"

@@ -27,7 +27,12 @@ class Finding:
     broke, both in :data:`UNITS` of the kind (for distances: the smallest clearance
     between surfaces against the required clearance). ``joint`` names the joint
     (joint checks), ``links`` the two things that come too close (a link pair, or a
-    link and ``"floor"`` / ``"stand"`` / ``"dancer_zone"``).
+    link and ``"floor"`` / ``"stand"`` / ``"dancer_zone"``). ``near_dancer`` (TCP speed
+    only): the span was held to the profile's reduced speed near the dancer zone.
+
+    It is the kit's typed problem (:mod:`breathless_kit.problems`) for a motion: ``where``
+    (the time span, the joint or links), ``what`` and ``fix`` (both in ``hint``), ``severity``
+    (always "error": :func:`enforce` decides what that means).
     """
 
     kind: str
@@ -38,9 +43,25 @@ class Finding:
     value: float
     limit: float
     hint: str
+    near_dancer: bool = False
+
+    severity = "error"
+
+    @property
+    def where(self) -> str:
+        what = self.joint or (" / ".join(self.links) if self.links else "")
+        return f"{self.t_start:.3f}–{self.t_end:.3f} s" + (f", {what}" if what else "")
+
+    @property
+    def what(self) -> str:
+        return self.hint
+
+    fix = ""
 
     def to_dict(self) -> dict:
         d = asdict(self)
+        if self.kind != "tcp_speed":
+            del d["near_dancer"]
         d["links"] = list(self.links) if self.links else None
         for k in ("t_start", "t_end", "value", "limit"):
             d[k] = round(float(d[k]), 6)
@@ -100,7 +121,7 @@ class SafetyError(UserError):
         self.report = report
 
 
-POLICIES = ("strict", "advisory")
+from ..problems import POLICIES  # noqa: E402  (the one policy vocabulary of the kit)
 
 
 def enforce(report: Report, policy: str = "strict") -> Report:

@@ -124,7 +124,7 @@ def hint_for(f, profile, stage, motif=None, recording=False, detail=None) -> str
         factor = (f.value / f.limit) ** (1.0 / order)
         return f"{what}: slow the trajectory down (stretch time by ×{factor:.2f})"
     if k == "tcp_speed":
-        near = bool(detail) and detail[0] == "near_dancer"
+        near = f.near_dancer
         where = " near the dancer zone" if near else ""
         what = f"the TCP reaches {f.value:.2f} m/s{where} {when}, limit {f.limit:.2f}"
         if near:

@@ -276,7 +276,8 @@ class Linter:
         for (kind, joint, links, limit), lst in self.spans.spans.items():
             for i0, i1, t0, t1, worst in lst:
                 f = Finding(kind=kind, joint=joint, links=links if kind not in ("tcp_speed", "discontinuity")
-                            else None, t_start=t0, t_end=t1, value=worst, limit=limit, hint="")
+                            else None, t_start=t0, t_end=t1, value=worst, limit=limit, hint="",
+                            near_dancer=kind == "tcp_speed" and links == ("near_dancer",))
                 hint = hint_for(f, self.profile, self.stage, motif=self.motif, recording=self.recording,
                                 detail=links)
                 findings.append(Finding(**{**f.__dict__, "hint": hint}))

@@ -18,12 +18,13 @@ SHEET`` calls.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import UserError
 from ..motif import DEFAULT_RATE
+from ..problems import Problem, decide
 from ..ur5e import HOME
 from .sheet import CueSheet, load_sheet
 
@@ -61,20 +62,13 @@ def fade_weight(t, seconds: float = FADE, total: float | None = None) -> np.ndar
     return w
 
 
-@dataclass
-class ShowFinding:
-    """A show-level finding: ``severity`` "error" (blocks a strict run) or "warning"."""
-
-    kind: str
-    severity: str
-    cue: int | None
-    row: int | None
-    hint: str
-    t_start: float | None = None
-    t_end: float | None = None
-
-    def to_dict(self) -> dict:
-        return asdict(self)
+def ShowFinding(kind: str, severity: str, cue: int | None, row: int | None, hint: str,
+                t_start: float | None = None, t_end: float | None = None) -> Problem:
+    """A show-level finding as the kit's one typed :class:`~breathless_kit.problems.Problem`:
+    ``severity`` "error" (blocks a strict run) or "warning"; ``cue`` 0-based, ``row`` the
+    Sequence row; ``hint`` what was found and the fix; ``t_start``/``t_end`` show seconds."""
+    return Problem(source="", what=hint, kind=kind, severity=severity, cue=cue, tab="Sequence", row=row,
+                   t_start=t_start, t_end=t_end)
 
 
 @dataclass
@@ -307,7 +301,7 @@ class ShowReport:
     def to_dict(self) -> dict:
         safety = self.safety.to_dict() if hasattr(self.safety, "to_dict") else {}
         return {"source": self.source, "ok": self.ok, "summary": self.summary, "safety": safety,
-                "safety_cues": self.cue_of, "show": [f.to_dict() for f in self.show_findings]}
+                "safety_cues": self.cue_of, "show": [_finding_dict(f) for f in self.show_findings]}
 
     def lines(self) -> list:
         """Readable lines, one per finding, naming the cue and the sheet row."""
@@ -342,14 +336,19 @@ def lint_sheet(path, profile="stage") -> ShowReport:
     return lint_show(show, profile=profile)
 
 
+def _finding_dict(f: Problem) -> dict:
+    """A show finding in ``--json``: kind, severity, cue, row, hint, t_start, t_end."""
+    return {"kind": f.kind, "severity": f.severity, "cue": f.cue, "row": f.row, "hint": f.hint,
+            "t_start": f.t_start, "t_end": f.t_end}
+
+
 def require_clean(report: ShowReport):
     """Strict policy before a show: raise :class:`ShowLintError` listing every blocking finding."""
     if not report.ok:
-        lines = report.lines()
-        errors = [l for l in lines if ": warning:" not in l]
-        raise ShowLintError(f"{report.source}: the show does not pass the strict lint "
-                            f"({len(errors)} problem(s)); nothing moved:\n" + "\n".join(errors[:40])
-                            + ("\n…" if len(errors) > 40 else ""))
+        errors = [Problem(source="", what=line) for line in report.lines() if ": warning:" not in line]
+        decide(errors, ShowLintError, limit=40,
+               head=f"{report.source}: the show does not pass the strict lint ({len(errors)} problem(s)); "
+                    "nothing moved:")
 
 
 class ShowLintError(UserError):

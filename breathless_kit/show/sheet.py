@@ -13,19 +13,31 @@ Two tabs:
 
 A sheet is an ``.xlsx`` with the two tabs, or a folder with the two CSV exports named
 as Google Sheets names them (``<Document> - Material.csv``) or ``Material.csv``.
-Reading collects every problem (tab, row, column and the fix) into one
-:class:`SheetError`. Row numbers are the spreadsheet's (the header is row 1).
+Reading collects every problem (tab, row, column and the fix) as typed
+:class:`~breathless_kit.problems.Problem` objects; :func:`~breathless_kit.problems.decide`
+raises them as one :class:`SheetError`. Row numbers are the spreadsheet's (the header is
+row 1). A Duration typed as a time of day or a duration cell in a spreadsheet
+(``h:mm:ss``: a ``datetime.time`` or ``timedelta``) is read as that many seconds.
+
+Budgets (:mod:`breathless_kit.limits`): at most ``MAX_SHEET_ROWS`` rows and
+``MAX_SHEET_COLUMNS`` columns per tab, cells of at most ``MAX_CELL_CHARS`` characters,
+an ``.xlsx`` that inflates to at most ``MAX_XLSX_BYTES``, a show of at most 24 hours;
+Args within :data:`ARG_RANGES`.
 """
 from __future__ import annotations
 
 import csv
+import datetime
 import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .. import limits
 from ..errors import UserError
+from ..limits import cut, shown
 from ..motif import FACINGS, Motif, load_motif, motif_files, parse_facing
+from ..problems import Problems, decide
 
 BUILTINS = ("teach", "force_hold", "tug_of_war", "wait_for_tap", "still", "break")
 """Sections that are not motif files. ``still`` uses ``motifs/still.yaml`` when present."""
@@ -43,6 +55,11 @@ MUSIC_SUFFIXES = (".wav", ".ogg", ".mp3", ".flac")
 MATERIAL_COLUMNS = ("Name", "Motif", "Args")
 SEQUENCE_COLUMNS = ("Material", "Duration", "Music", "Lighting", "Notes")
 TEACH_SECONDS = 10.0
+ARG_RANGES = {"speed": (0.05, 20.0), "amp": (0.0, 4.0), "seconds": (0.002, limits.MAX_SHOW_SECONDS),
+              "damping": (0.001, 10.0), "threshold": (0.1, 1000.0)}
+"""Allowed Args values, inclusive (speed and amp are factors; seconds s; damping; threshold N)."""
+MAX_XLSX_BYTES = 64 * 1024 * 1024
+"""Most bytes an .xlsx may inflate to (a "zip bomb" of 10⁷ rows is refused before reading)."""
 
 
 class SheetError(UserError):
@@ -153,9 +170,13 @@ def _rows(source: str, tab: str, rows: list) -> list:
     """Header + data rows → [(row_number, {Column: value})], dropping fully empty rows."""
     if not rows:
         raise SheetError(f"{source}: tab {tab} is empty; its first row must be the column names")
-    header = [str(h).strip() if h is not None else "" for h in rows[0]]
+    header = [str(h).strip()[:80] if h is not None else "" for h in rows[0]]
     out = []
     for n, values in enumerate(rows[1:], start=2):
+        for col, v in zip(header, values):
+            if isinstance(v, str) and len(v) > limits.MAX_CELL_CHARS:
+                raise SheetError(f"{source}: tab {tab}, row {n}, column {col or '?'}: a cell of {len(v)} "
+                                 f"characters (at most {limits.MAX_CELL_CHARS}); shorten it")
         values = list(values) + [None] * (len(header) - len(values))
         if all(v is None or str(v).strip() == "" for v in values):
             continue
@@ -166,19 +187,47 @@ def _rows(source: str, tab: str, rows: list) -> list:
 def _read_xlsx(path: Path):
     import openpyxl
 
+    _check_xlsx_size(path)
     try:
         wb = openpyxl.load_workbook(path, read_only=True, data_only=True)
     except Exception as e:  # openpyxl raises many kinds for a broken file
-        raise SheetError(f"{path}: not a readable .xlsx workbook ({e})") from None
+        raise SheetError(f"{path}: not a readable .xlsx workbook ({shown(str(e))}); save it again from the "
+                         "spreadsheet (File > Download > .xlsx)") from None
     tabs = {}
     names = {n.strip().lower(): n for n in wb.sheetnames}
     for tab in ("Material", "Sequence"):
         if tab.lower() not in names:
             raise SheetError(f"{path}: no tab {tab!r} (tabs: {', '.join(wb.sheetnames)}); "
                              "a cue sheet needs the tabs Material and Sequence")
-        tabs[tab] = _rows(str(path), tab, list(wb[names[tab.lower()]].iter_rows(values_only=True)))
+        rows = wb[names[tab.lower()]].iter_rows(values_only=True, max_col=limits.MAX_SHEET_COLUMNS)
+        tabs[tab] = _rows(str(path), tab, _bounded(str(path), tab, rows))
     wb.close()
     return str(path), tabs
+
+
+def _check_xlsx_size(path: Path):
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            inflated = sum(i.file_size for i in z.infolist())
+    except (zipfile.BadZipFile, OSError) as e:
+        raise SheetError(f"{path}: not a readable .xlsx workbook ({shown(str(e))}); save it again from the "
+                         "spreadsheet (File > Download > .xlsx)") from None
+    if inflated > MAX_XLSX_BYTES:
+        raise SheetError(f"{path}: inflates to {inflated / 1e6:.0f} MB, more than the {MAX_XLSX_BYTES / 1e6:.0f} MB "
+                         "a cue sheet may hold; delete the empty rows and columns or the extra tabs")
+
+
+def _bounded(source: str, tab: str, rows) -> list:
+    """The rows of a tab, at most ``MAX_SHEET_ROWS`` (a clear error beyond, without reading the rest)."""
+    out = []
+    for r in rows:
+        if len(out) > limits.MAX_SHEET_ROWS:
+            raise SheetError(f"{source}: tab {tab} has more than {limits.MAX_SHEET_ROWS} rows; a show has far "
+                             "fewer cues: delete the rows below the last cue")
+        out.append(list(r)[: limits.MAX_SHEET_COLUMNS])
+    return out
 
 
 def _csv_pair(folder: Path, prefer: str | None = None):
@@ -208,11 +257,18 @@ def _csv_pair(folder: Path, prefer: str | None = None):
 def _read_csv_folder(folder: Path, prefer: str | None = None):
     tabs = {}
     for tab, p in _csv_pair(folder, prefer).items():
+        if p.stat().st_size > limits.MAX_TEXT_BYTES:
+            raise SheetError(f"{p}: {p.stat().st_size} bytes, more than the {limits.MAX_TEXT_BYTES} a tab may "
+                             "hold; is this the right file?")
         try:
             with p.open(newline="", encoding="utf-8-sig") as f:
-                rows = [[c if c != "" else None for c in r] for r in csv.reader(f)]
+                reader = csv.reader(f)
+                rows = [[c if c != "" else None for c in r] for r in _bounded(str(p), tab, reader)]
         except UnicodeDecodeError:
             raise SheetError(f"{p}: not UTF-8 text; export the tab again as CSV") from None
+        except csv.Error as e:
+            raise SheetError(f"{p}: row {reader.line_num}: not a readable CSV row ({shown(str(e))}); a cell "
+                             f"holds at most {limits.MAX_CELL_CHARS} characters: export the tab again") from None
         tabs[tab] = _rows(str(p), tab, rows)
     return str(folder), tabs
 
@@ -223,11 +279,17 @@ def parse_seconds(value) -> float | None:
     """Seconds from ``90``, ``"90"``, ``"1:30"``, ``"1:00:00"``; None for empty. ValueError otherwise."""
     if value is None or (isinstance(value, str) and value.strip() == ""):
         return None
-    if isinstance(value, bool):
+    if isinstance(value, bool) or isinstance(value, datetime.datetime):
         raise ValueError(value)
-    if isinstance(value, (int, float)):
+    if isinstance(value, datetime.time):   # a spreadsheet's h:mm:ss cell
+        x = value.hour * 3600 + value.minute * 60 + value.second + value.microsecond / 1e6
+    elif isinstance(value, datetime.timedelta):
+        x = value.total_seconds()
+    elif isinstance(value, (int, float)):
         x = float(value)
     else:
+        if len(value) > 40:
+            raise ValueError(value)
         text = value.strip().lower().removesuffix("s").strip()
         if ":" in text:
             parts = text.split(":")
@@ -238,7 +300,7 @@ def parse_seconds(value) -> float | None:
                 x = x * 60 + float(p)
         else:
             x = float(text)
-    if not math.isfinite(x) or x <= 0:
+    if not math.isfinite(x) or x <= 0 or x > limits.MAX_SHOW_SECONDS:
         raise ValueError(value)
     return x
 
@@ -307,19 +369,23 @@ def load_sheet(path, motifs=None) -> CueSheet:
     source, tabs = read_tables(path)
     folder = Path(motifs) if motifs is not None else find_motifs_folder(path)
     base = Path(path) if Path(path).is_dir() else Path(path).parent
-    problems: list[str] = []
+    problems = Problems(source)
 
     def problem(tab, row, column, message):
-        problems.append(f"{source}: tab {tab}, row {row}, column {column}: {message}")
+        problems.add(message, tab=tab, row=row, column=column)
 
     library = {f.stem: f for f in motif_files(folder)} if folder and folder.is_dir() else {}
     materials = _materials(source, tabs["Material"], library, folder, problem, problems)
     failed = {str(_cell(v, c)) for _, v in tabs["Material"][1:] for c in v if _norm(c) == "name"} - set(materials)
     cues = _sequence(source, tabs["Sequence"], materials, base, problem, problems, failed)
     if not problems and not cues:
-        problems.append(f"{source}: tab Sequence has no cues; add rows below the header")
-    if problems:
-        raise SheetError("\n".join(problems))
+        problems.add("has no cues; add rows below the header", tab="Sequence")
+    planned = sum(c.planned for c in cues)
+    if planned > limits.MAX_SHOW_SECONDS:
+        problems.add(f"the show is planned to take {planned / 3600:.1f} h, more than the "
+                     f"{limits.MAX_SHOW_SECONDS / 3600:g} h the kit runs; shorten the Durations or split the sheet",
+                     tab="Sequence", column="Duration")
+    decide(problems, SheetError)
     return CueSheet(source=source, materials=materials, cues=cues, motifs_folder=folder)
 
 
@@ -327,8 +393,7 @@ def _check_header(source, tab, header, wanted, required, problems):
     have = {_norm(h): h for h in header}
     missing = [c for c in required if c.lower() not in have]
     if missing:
-        problems.append(f"{source}: tab {tab}, row 1: missing column(s) {', '.join(missing)}; "
-                        f"the columns are {', '.join(wanted)}")
+        problems.add(f"missing column(s) {', '.join(missing)}; the columns are {', '.join(wanted)}", tab=tab, row=1)
     return {c: have.get(c.lower()) for c in wanted}
 
 
@@ -349,7 +414,7 @@ def _materials(source, rows, library, folder, problem, problems) -> dict:
             continue
         name = str(name)
         if name in out:
-            problem("Material", n, "Name", f"{name!r} is already defined in row {out[name].row}; names must be unique")
+            problem("Material", n, "Name", f"{shown(name)} is already defined in row {out[name].row}; names must be unique")
             continue
         if not motif:
             problem("Material", n, "Motif", f"empty; give a motif file name ({_some(library)}) or a built-in "
@@ -364,31 +429,37 @@ def _materials(source, rows, library, folder, problem, problems) -> dict:
         is_file = motif in library and not (motif in BUILTINS and motif != "still")
         if not is_file and motif not in BUILTINS:
             where = f"in {folder}" if folder else "(no motifs/ folder found beside the sheet)"
-            problem("Material", n, "Motif", f"no motif {motif!r} {where}; use one of {_some(library, 40)} "
+            problem("Material", n, "Motif", f"no motif {shown(motif)} {where}; use one of {_some(library, 40)} "
                     f"or a built-in ({', '.join(BUILTINS)})")
             continue
         allowed = MOTIF_ARGS if is_file else BUILTIN_ARGS[motif]
         args, ok = {}, True
         for key, value in raw.items():
             if key not in allowed:
-                problem("Material", n, "Args", f"unknown key {key!r} for {motif}; allowed: {', '.join(allowed)}")
+                problem("Material", n, "Args", f"unknown key {shown(key)} for {motif}; allowed: {', '.join(allowed)}")
                 ok = False
             elif key == "facing":
                 try:
                     parse_facing(value)
                     args[key] = value
                 except ValueError:
-                    problem("Material", n, "Args", f"facing:{value} is not one of {', '.join(FACINGS)} or an angle")
+                    problem("Material", n, "Args", f"facing:{cut(value)} is not one of {', '.join(FACINGS)} or an angle")
                     ok = False
             else:
+                lo, hi = ARG_RANGES[key]
                 try:
                     x = float(value)
                     if not math.isfinite(x) or x <= 0 and key != "amp" or x < 0:
                         raise ValueError
-                    args[key] = x
                 except ValueError:
-                    problem("Material", n, "Args", f"{key}:{value} must be a positive number")
+                    problem("Material", n, "Args", f"{key}:{cut(value)} must be a positive number")
                     ok = False
+                    continue
+                if not lo <= x <= hi:
+                    problem("Material", n, "Args", f"{key}:{value} is outside {lo:g}–{hi:g}; give a value in that range")
+                    ok = False
+                    continue
+                args[key] = x
         if not ok:
             continue
         loaded = None
@@ -419,7 +490,7 @@ def _sequence(source, rows, materials, base, problem, problems, failed=frozenset
         if material is None and name in failed:
             continue  # its Material row is already reported
         if material is None:
-            problem("Sequence", n, "Material", f"no material {name!r} in the Material tab "
+            problem("Sequence", n, "Material", f"no material {shown(name)} in the Material tab "
                     f"(names: {_some(materials)}); add it there or fix the spelling")
             continue
         duration = None
@@ -427,8 +498,8 @@ def _sequence(source, rows, materials, base, problem, problems, failed=frozenset
         try:
             duration = parse_seconds(raw)
         except ValueError:
-            problem("Sequence", n, "Duration", f"{raw!r} is not a duration; give seconds (90), m:ss (1:30) "
-                    "or leave it empty for 'until GO'")
+            problem("Sequence", n, "Duration", f"{shown(raw)} is not a duration; give seconds (90), m:ss (1:30) "
+                    f"up to {limits.MAX_SHOW_SECONDS / 3600:g} h, or leave it empty for 'until GO'")
             continue
         if material.motif == "teach" and duration is not None and duration <= material.args.get("seconds", TEACH_SECONDS):
             problem("Sequence", n, "Duration", f"{duration:g} s leaves no time to replay the "
@@ -440,10 +511,11 @@ def _sequence(source, rows, materials, base, problem, problems, failed=frozenset
             music = Path(str(raw))
             music = music if music.is_absolute() else base / music
             if music.suffix.lower() not in MUSIC_SUFFIXES:
-                problem("Sequence", n, "Music", f"{raw!r}: use an audio file ({', '.join(MUSIC_SUFFIXES)})")
+                problem("Sequence", n, "Music", f"{shown(raw)}: use an audio file ({', '.join(MUSIC_SUFFIXES)})")
                 continue
             if not music.is_file():
-                problem("Sequence", n, "Music", f"{raw!r}: no such file next to the sheet ({base})")
+                problem("Sequence", n, "Music", f"{shown(raw)}: no such file (looked for {music}, relative "
+                        f"to the sheet's folder {base})")
                 continue
         try:
             lighting, osc = parse_lighting(_cell(values, cols["Lighting"]))
