@@ -35,16 +35,22 @@ def _cmd_fit_pose(args) -> int:
 
     if (args.keypoints is None) == (args.video is None):
         raise UserError("give a KEYPOINT_DIR or --video FILE (one of them)")
-    if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
-        raise UserError(f"--fps must be a positive number, got {args.fps:g}")
+    from ..files import check_output
+    from ..limits import MAX_FPS, MIN_FPS
+
+    if args.fps is not None and not (math.isfinite(args.fps) and MIN_FPS <= args.fps <= MAX_FPS):
+        raise UserError(f"--fps must be the clip's frame rate, {MIN_FPS:g} to {MAX_FPS:g} frames/s, got {args.fps:g}")
     if args.threshold is not None and not (math.isfinite(args.threshold) and args.threshold >= 0):
         raise UserError(f"--threshold must be a number, 0 or more, got {args.threshold:g}")
     if args.cutoff is not None and not math.isfinite(args.cutoff):
         raise UserError(f"--cutoff must be a number of Hz, got {args.cutoff:g}")
     for flag, path, endings in (("--angles", args.angles, (".csv",)), ("--track", args.track, (".csv", ".npy")),
                                 ("-o", args.output, (".yaml", ".yml"))):
-        if path and not path.lower().endswith(endings):
-            raise UserError(f"{flag} {path}: give a {' or '.join(endings)} file")
+        check_output(path, flag, endings)   # every output checked before the work: no partial files
+    if args.name is not None:
+        from ..options import check_text
+
+        check_text("--name", args.name)
     result = fit_pose(args.keypoints, video=args.video, fps=args.fps, threshold=args.threshold,
                       cutoff=args.cutoff, arm=args.arm, name=args.name,
                       progress=not args.json and sys.stderr.isatty())

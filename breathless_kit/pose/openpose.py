@@ -5,6 +5,11 @@ with BODY_25 ``pose_keypoints_2d`` (25 × x, y, confidence) and 21-point
 ``hand_left_keypoints_2d`` / ``hand_right_keypoints_2d``. A confidence of 0 means the
 point was not detected. Frame numbers missing from the folder count as frames without
 a person.
+
+Budgets (:mod:`breathless_kit.limits`): frame numbers may span at most ``MAX_FRAMES``
+frames (a file numbered 999999999999 beside frame 0 would otherwise allocate a frame
+for every number between), a frame file holds at most ``MAX_TEXT_BYTES`` and JSON
+nested at most ``MAX_JSON_DEPTH`` levels.
 """
 from __future__ import annotations
 
@@ -14,7 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import limits
 from ..errors import UserError
+from ..limits import shown
 from .keypoints import ARMS, Keypoints, follow_dancer
 
 BODY_25 = {"neck": 1, "right": (2, 3, 4), "left": (5, 6, 7)}
@@ -42,6 +49,11 @@ def keypoint_files(folder) -> list[tuple[int, Path]]:
     for (n, a), (m, b) in zip(files, files[1:]):
         if n == m:
             raise UserError(f"{folder}: frame {n} twice ({a.name}, {b.name}); keep one clip per folder")
+    span = files[-1][0] - files[0][0] + 1
+    if span > limits.MAX_FRAMES:
+        raise UserError(f"{folder}: frame numbers run from {files[0][0]} ({files[0][1].name}) to {files[-1][0]} "
+                        f"({files[-1][1].name}), {span} frames, more than the {limits.MAX_FRAMES} one clip may "
+                        "hold; keep one clip per folder (a stray file from another clip?)")
     return files
 
 
@@ -66,14 +78,21 @@ def _triples(values, path, field, person, count) -> tuple[np.ndarray, np.ndarray
 def read_frame(path) -> list[dict]:
     """The people of one keypoint file: dicts of ``body`` / ``hand_left`` / ``hand_right``,
     each ``(xy (K, 2) with NaN where undetected, conf (K,))``."""
+    from ..files import read_text_bounded
+
     path = Path(path)
+    text = read_text_bounded(path, limits.MAX_TEXT_BYTES, "keypoint file")
+    depth = _nesting(text)
+    if depth > limits.MAX_JSON_DEPTH:
+        raise UserError(f"{path}: JSON nested {depth} levels deep (a keypoint file has 3, at most "
+                        f"{limits.MAX_JSON_DEPTH}); re-export the frame or delete the file")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = json.loads(text)
     except json.JSONDecodeError as e:
         raise UserError(f"{path}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg}); "
                         f"re-export the frame or delete the file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise UserError(f"{path}: cannot be read ({e})") from None
+    except (ValueError, RecursionError) as e:   # a number of too many digits, …
+        raise UserError(f"{path}: not usable JSON ({shown(str(e))}); re-export the frame or delete the file") from None
     if not isinstance(data, dict) or not isinstance(data.get("people", None), list):
         raise UserError(f"{path}: expected an OpenPose keypoint file with a \"people\" list")
     people = []
@@ -86,6 +105,18 @@ def read_frame(path) -> list[dict]:
             "hand_right": _triples(person.get("hand_right_keypoints_2d"), path, "hand_right_keypoints_2d", k, 21),
         })
     return people
+
+
+def _nesting(text: str) -> int:
+    """The deepest bracket nesting of a JSON text, outside strings (counted without parsing)."""
+    import re
+
+    stripped = re.sub(r'"(?:[^"\\]|\\.)*"', '""', text).encode("utf-8")
+    if not stripped:
+        return 0
+    b = np.frombuffer(stripped, dtype=np.uint8)
+    step = ((b == ord("[")) | (b == ord("{"))).astype(np.int32) - ((b == ord("]")) | (b == ord("}")))
+    return int(np.cumsum(step).max())
 
 
 def arm_points(person: dict, arm: str) -> tuple[np.ndarray, np.ndarray]:
@@ -114,8 +145,8 @@ def arm_points(person: dict, arm: str) -> tuple[np.ndarray, np.ndarray]:
 
 def read_openpose(folder, fps: float = 30.0) -> Keypoints:
     """The dancer's :class:`Keypoints` from an OpenPose JSON folder at ``fps`` frames/s."""
-    if not fps or fps <= 0:
-        raise UserError(f"--fps must be positive, got {fps}")
+    if not (isinstance(fps, (int, float)) and limits.MIN_FPS <= fps <= limits.MAX_FPS):
+        raise UserError(f"--fps {fps}: give the clip's frame rate, {limits.MIN_FPS:g} to {limits.MAX_FPS:g} frames/s")
     files = keypoint_files(folder)
     first, last = files[0][0], files[-1][0]
     by_frame = {n: p for n, p in files}

@@ -63,10 +63,12 @@ class PoseResult:
 
     def save_angles(self, path) -> Path:
         """``A.csv``: ``t,H1,H2,H3,H4`` per frame, raw angles (rad) after gap filling."""
+        from ..files import atomic_path
+
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savetxt(path, np.column_stack([self.t_frames, self.raw]), delimiter=",",
-                   header=",".join(("t",) + ANGLE_NAMES), comments="", fmt="%.9g")
+        with atomic_path(path) as tmp:
+            np.savetxt(tmp, np.column_stack([self.t_frames, self.raw]), delimiter=",",
+                       header=",".join(("t",) + ANGLE_NAMES), comments="", fmt="%.9g")
         return path
 
     def save_track(self, path) -> Path:
