@@ -64,7 +64,8 @@ def lint_path(path, profile="stage") -> list:
                  "violations": [f.to_dict() for f in getattr(rep.safety, "findings", [])]}
         s = rep.summary
         head = f"{path}: {s.get('cues', '?')} cues, {s.get('total', '')}"
-        lines = [head] + rep.lines() + ([f"{path}: clean"] if rep.ok else [])
+        lines = [head] + [f"{path}: music outside the sheet's folder: {m}" for m in s.get("music_outside", [])]
+        lines += rep.lines() + ([f"{path}: clean"] if rep.ok else [])
         return [(str(path), _Entry(entry), lines)]
     if path.is_dir():
         files = motif_files(path)

@@ -98,6 +98,8 @@ def _cmd_show(args) -> int:
         state.unlink(missing_ok=True)
     s = show.summary()
     print(f"{args.sheet}: {s['cues']} cues, {s['total']} planned, {s['breaks']} break(s); state {state}")
+    for m in s.get("music_outside", []):
+        print(f"  music outside the sheet's folder: {m}")
     options = {"realtime": not args.fast} if args.robot.strip().lower() == "sim" else {}
     if args.fast and not options:
         raise UserError(f"--fast runs the simulated robot as fast as possible; it cannot speed up {args.robot}")
@@ -161,6 +163,8 @@ def lint_sheet_cli(path, profile="stage", as_json=False) -> int:
     else:
         s = report.summary
         print(f"{path}: {s['cues']} cues, {s['total']} ({s['total_s']:.0f} s), {s['breaks']} break(s)")
+        for m in s.get("music_outside", []):
+            print(f"{path}: music outside the sheet's folder: {m}")
         for line in report.lines():
             print(line)
         if report.ok:

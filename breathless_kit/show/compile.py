@@ -159,9 +159,26 @@ class CompiledShow:
             "break_s": round(float(sum(c.planned for c in breaks)), 3),
             "open_ended": [c.index for c in cues if c.open_ended],
             "music": sum(1 for c in cues if c.music),
+            "music_outside": _music_outside(self.sheet, cues),
             "osc_cues": sum(1 for c in cues if c.osc),
             "kinds": {k: sum(1 for c in cues if c.kind == k) for k in sorted({c.kind for c in cues})},
         }
+
+
+def _music_outside(sheet, cues) -> list:
+    """Music files outside the sheet's folder (resolved relative to it), named so the operator
+    knows the show needs them: copy them beside the sheet before moving it."""
+    from pathlib import Path
+
+    src = Path(sheet.source)
+    base = (src if src.is_dir() else src.parent).resolve()
+    out = []
+    for c in cues:
+        if c.music is not None:
+            m = Path(c.music).resolve()
+            if not m.is_relative_to(base) and str(m) not in out:
+                out.append(str(m))
+    return out
 
 
 def _hms(seconds: float) -> str:
