@@ -37,13 +37,14 @@ def check_output(path, flag: str = "-o", suffixes=None, folder: bool = False) ->
     if not text.strip() or any(ord(ch) < 32 for ch in text):
         raise UserError(f"{flag} {text!r}: give a file name without control characters")
     path = Path(text)
+    if not folder and path.is_dir():
+        raise UserError(f"{flag} {path}: is a folder; give a file name inside it (e.g. "
+                        f"{path / ('out' + (suffixes[0] if suffixes else ''))})")
     if suffixes and not folder and path.suffix.lower() not in suffixes:
         raise UserError(f"{flag} {path}: give a {' or '.join(suffixes)} file")
     if folder:
         if path.exists() and not path.is_dir():
             raise UserError(f"{flag} {path}: is a file, not a folder; give a folder (it is created if missing)")
-    elif path.is_dir():
-        raise UserError(f"{flag} {path}: is a folder; give a file name inside it (e.g. {path / ('out' + (suffixes[0] if suffixes else ''))})")
     elif path.exists() and not os.access(path, os.W_OK):
         raise UserError(f"{flag} {path}: cannot be written (permission denied); choose another place")
     base = _first_existing(path if folder else path.parent)

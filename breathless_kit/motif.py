@@ -229,6 +229,9 @@ def parse_motif(data, source: str = "<motif>") -> Motif:
     if not isinstance(name, str) or not name.strip():
         p.add("name", f"expected a non-empty text, got {shown(name)}")
         name = "?"
+    elif len(name) > 200 or any(ord(ch) < 32 for ch in name):
+        p.add("name", f"{shown(name)}: give a short name on one line (at most 200 characters)")
+        name = "?"
     description = data.get("description", "") or ""
     if not isinstance(description, str):
         p.add("description", f"expected text, got {shown(description)}")

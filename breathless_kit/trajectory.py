@@ -27,6 +27,8 @@ from .ur5e import JOINT_NAMES
 
 CSV_HEADER = ",".join(("t",) + JOINT_NAMES)
 TRAJECTORY_SUFFIXES = (".csv", ".txt", ".npy")
+MAX_ANGLE = 100.0
+"""A value beyond this (rad) is not a joint angle: degrees, or garbage."""
 MAX_TAKE_ROWS = int(MAX_TAKE_SECONDS * 500)
 """Most samples :func:`load_trajectory` holds in memory: one hour at 500 Hz (≈ 100 MB)."""
 
@@ -167,6 +169,12 @@ def _validate(path, data, first_row, allow_repeated_times, last=None):
             f"{int(bad.any(axis=1).sum())} row(s) affected: remove or re-record them")
     if data.shape[0] == 0:
         return
+    wild = np.abs(data[:, 1:]) > MAX_ANGLE
+    if wild.any():
+        r, c = np.argwhere(wild)[0]
+        raise TrajectoryError(
+            f"{path}: row {r + first_row}, column {JOINT_NAMES[c]}: {data[r, c + 1]:g} is not a joint angle in "
+            f"radians (the joints turn ±6.28 rad); give radians (degrees × π/180)")
     tt = data[:, 0] if last is None else np.concatenate([[last[0]], data[:, 0]])
     dt = np.diff(tt)
     back = np.flatnonzero(dt < 0 if allow_repeated_times else dt <= 0)

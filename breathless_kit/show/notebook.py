@@ -56,7 +56,7 @@ def notebook_cells(sheet_path, robot: str = "sim", notebook_dir=None) -> list:
     sheet = load_sheet(sheet_path)
     rel = os.path.relpath(Path(sheet_path).resolve(), Path(notebook_dir or ".").resolve())
     cells = [
-        ("markdown", f"# Live show: {Path(sheet_path).name}\n\n"
+        ("markdown", f"# Live show: {markdown_text(Path(sheet_path).name)}\n\n"
                      "One cell per cue: run them in order (Shift-Enter) as the show goes. "
                      "The runner widget below does the same from buttons (GO, hold, skip), and shows the "
                      "current and next cue and the countdown. The show is linted strictly before anything "
