@@ -126,37 +126,39 @@ def _text_blocks(path: Path, suffix: str, chunk: int):
             if header != CSV_HEADER.split(","):
                 raise TrajectoryError(f"{path}: row 1: expected the header {CSV_HEADER}, got {shown(head.strip())}")
         while True:
-            rows, first = [], None
+            rows, numbers = [], []
             while len(rows) < chunk:
                 text = line()
                 if not text:
                     break
-                if not text.strip():
-                    continue
-                parts = text.split(sep)
-                if len(parts) != 7:
-                    raise TrajectoryError(f"{path}: row {row}: expected 7 values (t and six joints), got {len(parts)}")
-                if first is None:
-                    first = row
-                rows.append((row, parts))
+                if text.strip():
+                    rows.append(text)
+                    numbers.append(row)
             if not rows:
                 return
-            try:
-                data = np.array([[float(x) for x in parts] for _, parts in rows])
+            try:   # fast path: numpy's C parser; on any failure find the row and say what is wrong
+                data = np.loadtxt(rows, delimiter=sep, comments=None, dtype=float, ndmin=2)
+                if data.shape[1] != 7:
+                    raise ValueError
             except ValueError:
-                for r, parts in rows:
-                    try:
-                        [float(x) for x in parts]
-                    except ValueError:
-                        raise TrajectoryError(f"{path}: row {r}: values must be numbers, got "
-                                              f"{shown((sep or ' ').join(p.strip() for p in parts))}") from None
-                raise
-            rownums = np.array([r for r, _ in rows])
-            if rownums[-1] - rownums[0] != len(rows) - 1:   # blank lines inside: validate row by row
+                _diagnose(path, rows, numbers, sep)
+                raise TrajectoryError(f"{path}: rows {numbers[0]}–{numbers[-1]}: not 7 numbers per row") from None
+            if numbers[-1] - numbers[0] != len(rows) - 1:   # blank lines inside: validate row by row
                 for k in range(len(rows)):
-                    yield int(rownums[k]), data[k:k + 1]
+                    yield numbers[k], data[k:k + 1]
             else:
-                yield first, data
+                yield numbers[0], data
+
+
+def _diagnose(path, rows, numbers, sep):
+    for r, text in zip(numbers, rows):
+        parts = text.split(sep)
+        if len(parts) != 7:
+            raise TrajectoryError(f"{path}: row {r}: expected 7 values (t and six joints), got {len(parts)}")
+        try:
+            [float(x) for x in parts]
+        except ValueError:
+            raise TrajectoryError(f"{path}: row {r}: values must be numbers, got {shown(text.strip())}") from None
 
 
 def _validate(path, data, first_row, allow_repeated_times, last=None):

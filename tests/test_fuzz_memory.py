@@ -1,0 +1,51 @@
+"""Bounded memory whatever the input's length (issue 11 §4): measured, not timed.
+
+A trajectory CSV is linted in chunks: the peak resident memory of ``breathless lint``
+(a subprocess, ``ru_maxrss``) on a file ten times longer stays the same within a few
+tens of MB, and under the 500 MB budget. ``make fuzz`` runs the 10⁷-row file and a
+motif of the longest allowed duration (24 h).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fuzz_support import LONG, MEMORY_BUDGET_MB, run_process
+
+
+def _csv(path, rows: int, block: int = 200_000):
+    from breathless_kit.trajectory import CSV_HEADER
+
+    with open(path, "w") as f:
+        f.write(CSV_HEADER + "\n")
+        for i in range(0, rows, block):
+            t = np.arange(i, min(i + block, rows)) / 500.0
+            q = np.tile([np.pi, -1.9, 1.0, -0.65, -np.pi / 2, 0.0], (t.size, 1))
+            q[:, 2] += 0.2 * np.sin(0.5 * t)
+            np.savetxt(f, np.column_stack([t, q]), delimiter=",", fmt="%.6f")
+    return path
+
+
+def test_a_long_csv_lints_in_bounded_memory(tmp_path):
+    short, long = (10 ** 5, 10 ** 7) if LONG else (10 ** 5, 10 ** 6)
+    peaks = {}
+    for rows in (short, long):
+        path = _csv(tmp_path / f"rows{rows}.csv", rows)
+        o = run_process(["lint", path], tmp_path, timeout=900)
+        assert o.code in (0, 1) and "Traceback" not in o.err, o.describe()
+        assert f"{rows} samples" in o.out or "finding" in o.out, o.describe()
+        peaks[rows] = o.peak_mb
+        path.unlink()
+    print("peak RSS by rows:", peaks)
+    assert peaks[long] < MEMORY_BUDGET_MB, peaks
+    # ten (or a hundred) times the rows: the same memory, give or take the chunk buffers
+    assert peaks[long] - peaks[short] < 60, peaks
+
+
+@pytest.mark.skipif(not LONG, reason="make fuzz: lints 43 M samples (about 15 s)")
+def test_the_longest_motif_lints_in_bounded_memory(tmp_path):
+    motif = tmp_path / "day.yaml"
+    motif.write_text("name: day\nduration: 86400\njoints:\n  elbow: {offset: 1, terms: [{amp: 0.1, freq: 0.01}]}\n")
+    o = run_process(["lint", motif], tmp_path, timeout=900)
+    assert o.code in (0, 1) and "Traceback" not in o.err, o.describe()
+    assert o.peak_mb < MEMORY_BUDGET_MB, o.describe()
