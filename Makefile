@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 QUIET  := grep -v -E "^WARNING: Location|dependency resolver does not currently|^mediapipe 0\.10\.14 requires" || true
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup demo test bench lab chromium clean
+.PHONY: setup demo test fuzz bench lab chromium clean
 
 setup: $(STAMP)
 
@@ -44,6 +44,12 @@ chromium:
 test: setup chromium
 	@CI=$${CI:-1} SDL_AUDIODRIVER=dummy $(PY) -m pytest -q tests
 	@CI=$${CI:-1} SDL_AUDIODRIVER=dummy $(PY) -m pytest -q --nbmake --nbmake-timeout=300 notebooks
+
+# The fuzz suite with many more generated examples, the 10^7-row CSV and the 24-hour motif
+# (a few minutes; `make test` runs the same tests with fewer examples).
+fuzz: setup
+	@BREATHLESS_FUZZ=long CI=$${CI:-1} SDL_AUDIODRIVER=dummy $(PY) -m pytest -q tests/test_fuzz_formats.py \
+	  tests/test_fuzz_hostile.py tests/test_fuzz_memory.py tests/test_fuzz_emulator.py
 
 bench: setup
 	@$(PY) -m benchmarks

@@ -108,6 +108,14 @@ class SimDancer:
 def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, display=None,
              workdir=None, osc=None, quiet: bool = True) -> dict:
     """Rehearse ``sheet`` on the simulated robot; returns (and writes to ``report``) the report dict."""
+    from ..files import check_output
+    from ..options import check_hostport, check_port, check_seed
+
+    check_seed("seed", seed)   # every argument, before the sheet compiles or a runner starts
+    check_port("display", display)
+    check_hostport("osc", osc)
+    check_output(report, "report", (".json",))
+    check_output(workdir, "workdir", folder=True)
     from .compile import compile_show
     from .sheet import load_sheet
 
@@ -153,8 +161,7 @@ def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, 
             if st.phase != "done":
                 continue
         elif child.returncode != 0:
-            raise UserError(f"rehearsal of {sheet}: the runner stopped (exit {child.returncode}):\n"
-                            + err.strip()[-2000:])
+            raise UserError(_child_failure(sheet, child.returncode, err, workdir))
         break
     out = build_report(show, log_path, state_path, wall_s=time.perf_counter() - wall0, runs=runs)
     out["faults_planned"] = [{"show_time_s": round(t, 3), "kind": k} for t, k in plan]
@@ -162,6 +169,22 @@ def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, 
         Path(report).parent.mkdir(parents=True, exist_ok=True)
         Path(report).write_text(json.dumps(out, indent=1))
     return out
+
+
+def _child_failure(sheet, code, err: str, workdir: Path) -> str:
+    """One clear line for a runner that stopped: its last message, the full output kept in a file
+    (a child's traceback is never pasted into the user's message)."""
+    lines = [line for line in err.strip().splitlines() if line.strip()]
+    last = lines[-1].strip() if lines else "no message"
+    if "error: " in last:
+        last = last.split("error: ", 1)[1]
+    details = workdir / "runner-stderr.txt"
+    try:
+        details.write_text(err)
+        where = f"; its output is in {details}"
+    except OSError:
+        where = ""
+    return f"rehearsal of {sheet}: the runner stopped (exit {code}): {last[:300]}{where}"
 
 
 def build_report(show, log_path, state_path, wall_s=None, runs=None) -> dict:
