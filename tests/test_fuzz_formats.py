@@ -116,7 +116,7 @@ def test_generated_trajectories(tmp_path_factory, n, cols, suffix, values, sort,
     if sort and n:   # a plausible trajectory, with the generated values as small wiggles
         a[:, 0] = np.arange(n) * 0.002
         with np.errstate(all="ignore"):
-            a[:, 1:] = np.array([np.pi, -1.9, 1.0, -0.65, -np.pi / 2, 0.0][:cols - 1]) + \
+            a[:, 1:] = np.resize([np.pi, -1.9, 1.0, -0.65, -np.pi / 2, 0.0], cols - 1) + \
                 0.01 * np.tanh(np.nan_to_num(a[:, 1:]))
     path, out = d / f"x{suffix}", d / "clean.csv"
     if suffix == ".npy":

@@ -166,8 +166,9 @@ def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, 
     out = build_report(show, log_path, state_path, wall_s=time.perf_counter() - wall0, runs=runs)
     out["faults_planned"] = [{"show_time_s": round(t, 3), "kind": k} for t, k in plan]
     if report:
-        Path(report).parent.mkdir(parents=True, exist_ok=True)
-        Path(report).write_text(json.dumps(out, indent=1))
+        from ..files import atomic_write_text
+
+        atomic_write_text(report, json.dumps(out, indent=1))
     return out
 
 
