@@ -27,20 +27,28 @@ def corpus(tmp_path_factory):
             "xlsx": write_xlsx_sheets(base / "sheets"), "base": base}
 
 
+def lint_then_write(path, write_argv, out, fragments) -> bool:
+    """``lint PATH`` within the memory budget, then a command writing ``out``. Accepted input
+    (``fragments`` None): a verdict (0/1) and the file written; hostile input: both refused
+    naming the file and the fragments, nothing written. Returns True when refused."""
+    lint = run(["lint", path], memory=True)
+    assert lint.peak_mb < MEMORY_BUDGET_MB, lint.describe()
+    written = run(write_argv)
+    if fragments is None:
+        assert_ended_cleanly(lint, allowed=(0, 1))
+        assert_ended_cleanly(written, allowed=(0,))
+        assert out.exists(), written.describe()
+        return False
+    assert_refused(lint, path, *fragments)
+    assert_refused(written, path, *fragments, outputs=[out])
+    return True
+
+
 def test_motif_files(corpus, tmp_path):
     for name, (path, fragments) in corpus["motifs"].items():
         out = tmp_path / f"{name}.csv"
-        lint = run(["lint", path], memory=True)
-        assert lint.peak_mb < MEMORY_BUDGET_MB, lint.describe()
-        sample = run(["sample", path, "-o", out])
-        if fragments is None:
-            assert_ended_cleanly(lint, allowed=(0, 1))
-            assert_ended_cleanly(sample, allowed=(0,))
-            assert out.exists()
-            continue
-        assert_refused(lint, path, *fragments)
-        assert_refused(sample, path, *fragments, outputs=[out])
-        assert_refused(run(["play", path, "--seconds", "0.2"]), path)
+        if lint_then_write(path, ["sample", path, "-o", out], out, fragments):
+            assert_refused(run(["play", path, "--seconds", "0.2"]), path)
     assert not (ROOT / "PWNED").exists() and not (tmp_path / "PWNED").exists()
 
 
@@ -89,15 +97,8 @@ def test_keypoint_folders(corpus, tmp_path):
 def test_cue_sheets(corpus, tmp_path):
     for name, (sheet, fragments) in {**corpus["sheets"], **corpus["xlsx"]}.items():
         nb = tmp_path / f"{len(name)}-{abs(hash(name))}.ipynb"
-        lint = run(["lint", sheet], memory=True)
-        assert lint.peak_mb < MEMORY_BUDGET_MB, lint.describe()
-        notebook = run(["notebook", sheet, "-o", nb])
-        if fragments is None:
-            assert_ended_cleanly(lint, allowed=(0, 1))
-            assert_ended_cleanly(notebook, allowed=(0,))
+        if not lint_then_write(sheet, ["notebook", sheet, "-o", nb], nb, fragments):
             continue
-        assert_refused(lint, sheet, *fragments)
-        assert_refused(notebook, sheet, *fragments, outputs=[nb])
         report, state = tmp_path / "r.json", tmp_path / "state.json"
         assert_refused(run(["rehearse", sheet, "--fast", "--report", report, "--workdir", tmp_path / "wd"]),
                        sheet, outputs=[report])
