@@ -47,7 +47,7 @@ def register(sub):
 
 def _cmd_sample(args) -> int:
     from .motif import load_motif
-    from .trajectory import CSV_HEADER, save_trajectory
+    from .trajectory import CSV_HEADER
 
     from .files import check_output
 
@@ -59,17 +59,34 @@ def _cmd_sample(args) -> int:
     if n > MAX_SAMPLES:
         raise UserError(f"{args.motif}: {motif.duration:g} s at {args.rate:g} Hz is {n:.3g} samples, more than "
                         f"{MAX_SAMPLES:.0e} fit in memory; lower --rate or the motif's duration")
-    t, q = motif.sample(args.rate)
-    if args.output:
-        if not args.output.lower().endswith((".csv", ".npy")):
-            raise UserError(f"-o {args.output}: give a .csv or .npy file")
-        save_trajectory(args.output, t, q)
-        print(f"{args.output}: {t.size} samples, {motif.duration:g} s at {args.rate:g} Hz")
-    else:
-        import numpy as np
+    import numpy as np
 
-        np.savetxt(sys.stdout, np.column_stack([t, q]), delimiter=",", header=CSV_HEADER,
-                   comments="", fmt="%.9g")
+    from .files import atomic_path
+
+    chunks = motif.sample_chunks(args.rate)   # written chunk by chunk: bounded memory for any duration
+    if args.output:
+        total = int(np.floor(motif.duration * args.rate + 1e-9)) + 1
+        last = motif._times(args.rate, total - 1, None)
+        total += last.size - 1                 # the end sample when duration is not on the grid
+        with atomic_path(args.output) as tmp:
+            if args.output.lower().endswith(".npy"):
+                out = np.lib.format.open_memmap(tmp, mode="w+", dtype=float, shape=(total, 7))
+                i = 0
+                for t, q in chunks:
+                    out[i:i + t.size, 0], out[i:i + t.size, 1:] = t, q
+                    i += t.size
+                out.flush()
+                del out
+            else:
+                with open(tmp, "w") as f:
+                    f.write(CSV_HEADER + "\n")
+                    for t, q in chunks:
+                        np.savetxt(f, np.column_stack([t, q]), delimiter=",", fmt="%.9g")
+        print(f"{args.output}: {total} samples, {motif.duration:g} s at {args.rate:g} Hz")
+    else:
+        sys.stdout.write(CSV_HEADER + "\n")
+        for t, q in chunks:
+            np.savetxt(sys.stdout, np.column_stack([t, q]), delimiter=",", fmt="%.9g")
     return 0
 
 

@@ -124,6 +124,7 @@ def assert_refused(o: Outcome, *fragments, outputs=()):
     assert o.code == 2, o.describe()
     assert "Traceback" not in o.err and "Traceback" not in o.out, o.describe()
     assert o.err.strip(), o.describe()
+    assert len(o.err) < 20_000, f"a {len(o.err)}-character message (input pasted whole?)\n" + o.describe()
     for f in fragments:
         assert str(f) in o.err, f"{f!r} not in the message\n" + o.describe()
     for p in outputs:

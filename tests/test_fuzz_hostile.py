@@ -78,6 +78,25 @@ def test_trajectory_files(corpus, tmp_path):
         assert_refused(replay, path, *fragments)
 
 
+def test_force_logs(tmp_path):
+    cases = {"nan.csv": ("t,fx,fy,fz\n0,1,2,3\n0.1,nan,1,1\n", ["row 3", "finite"]),
+             "short_row.csv": ("t,fx,fy,fz\n0,1,2\n", ["row 2", "4 values"]),
+             "cell_200k.csv": ("t,fx,fy,fz\n0," + "1" * 200000 + ",1,1\n", ["row 2"]),
+             "header.csv": ("a,b\n", ["row 1", "header"]),
+             "binary.csv": (None, ["UTF-8"])}
+    for name, (text, fragments) in cases.items():
+        p = tmp_path / name
+        if text is None:
+            p.write_bytes(b"\xff\xfe\x81")
+        else:
+            p.write_text(text)
+        o = run(["detect-tap", p])
+        assert_refused(o, p, *fragments)
+        assert len(o.err) < 1000, o.describe()   # a huge cell is quoted cut, not whole
+    assert_refused(run(["detect-tap", tmp_path]), "is a folder")
+    assert_refused(run(["detect-tap", tmp_path / "nan.csv", "--window", "99999999999"]), "--window")
+
+
 def test_a_recording_with_a_huge_gap_is_refused_before_resampling(corpus, tmp_path):
     path = corpus["trajectories"]["gap_1e12.txt"][0]
     out = tmp_path / "c.csv"

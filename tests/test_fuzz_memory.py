@@ -49,3 +49,19 @@ def test_the_longest_motif_lints_in_bounded_memory(tmp_path):
     o = run_process(["lint", motif], tmp_path, timeout=900)
     assert o.code in (0, 1) and "Traceback" not in o.err, o.describe()
     assert o.peak_mb < MEMORY_BUDGET_MB, o.describe()
+
+
+def test_sample_writes_chunk_by_chunk_the_same_samples(tmp_path):
+    """``sample`` streams chunks to the file (bounded memory); the file equals Motif.sample."""
+    from breathless_kit.motif import load_motif
+    from breathless_kit.trajectory import load_trajectory
+    from fuzz_support import ROOT, run
+
+    motif = ROOT / "motifs" / "waving.yaml"
+    m = load_motif(motif)
+    for rate, suffix in ((3.3, ".npy"), (7.0, ".csv"), (500.0, ".npy")):
+        out = tmp_path / f"s{rate}{suffix}"
+        assert run(["sample", motif, "--rate", rate, "-o", out]).code == 0
+        t, q = m.sample(rate)
+        t2, q2 = load_trajectory(out)
+        assert t2.size == t.size and np.allclose(t2, t) and np.allclose(q2, q, atol=1e-8)

@@ -135,8 +135,8 @@ def _cmd_play(args) -> int:
 def _cmd_detect_tap(args) -> int:
     from .tap import detect_tap, load_forces
 
-    if args.window < 1:
-        raise UserError(f"--window must be at least 1 sample, got {args.window}")
+    if not 1 <= args.window <= 10000:
+        raise UserError(f"--window must be 1 to 10000 samples, got {args.window}")
     _positive("--threshold", args.threshold, "N")
     t, f = load_forces(args.forces)
     i = detect_tap(f, args.window, args.threshold)

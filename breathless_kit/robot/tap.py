@@ -112,15 +112,19 @@ class TapDetector:
 
 def load_forces(path) -> tuple[np.ndarray, np.ndarray]:
     """Read a force CSV with header ``t,fx,fy,fz`` (s, N); returns ``(t (N,), f (N, 3))``."""
+    from ..files import read_text_bounded
+    from ..limits import MAX_TAKE_SECONDS, MAX_TEXT_BYTES, shown
+
     path = Path(path)
-    if not path.exists():
-        raise UserError(f"{path}: no such file")
-    lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
+    # a force log of one take (an hour at 500 Hz is ≈ 60 MB of text)
+    lines = read_text_bounded(path, 32 * MAX_TEXT_BYTES, "force log").splitlines()
+    if len(lines) > MAX_TAKE_SECONDS * 500 + 1:
+        raise UserError(f"{path}: {len(lines)} rows, more than one take (an hour at 500 Hz); cut the log")
     if not lines:
         raise UserError(f"{path}: empty file; expected the header t,fx,fy,fz")
     header = [h.strip().lower() for h in lines[0].split(",")]
     if header[:4] != ["t", "fx", "fy", "fz"]:
-        raise UserError(f"{path}: row 1: expected the header t,fx,fy,fz, got {lines[0].strip()!r}")
+        raise UserError(f"{path}: row 1: expected the header t,fx,fy,fz, got {shown(lines[0].strip())}")
     rows = []
     for i, line in enumerate(lines[1:], start=2):
         if not line.strip():
@@ -131,9 +135,9 @@ def load_forces(path) -> tuple[np.ndarray, np.ndarray]:
         try:
             row = [float(x) for x in parts[:4]]
         except ValueError:
-            raise UserError(f"{path}: row {i}: values must be numbers, got {line.strip()!r}") from None
+            raise UserError(f"{path}: row {i}: values must be numbers, got {shown(line.strip())}") from None
         if not np.isfinite(row).all():
-            raise UserError(f"{path}: row {i}: {line.strip()!r} is not a finite number; remove the row")
+            raise UserError(f"{path}: row {i}: {shown(line.strip())} is not a finite number; remove the row")
         rows.append(row)
     if not rows:
         raise UserError(f"{path}: no samples after the header")
