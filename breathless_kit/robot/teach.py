@@ -71,8 +71,9 @@ def prepare_replay(t, q, profile="stage", policy: str = "strict", source: str | 
 
 def record(robot, seconds: float, path=None) -> tuple[np.ndarray, np.ndarray]:
     """Teach mode on ``robot`` for ``seconds``; saves to ``path`` (.txt) when given."""
-    if seconds <= 0:
-        raise UserError(f"--seconds must be positive, got {seconds:g}")
+    from ..options import check_seconds
+
+    check_seconds("--seconds", seconds)
     if path is not None and Path(path).suffix.lower() != ".txt":
         raise UserError(f"-o {path}: recordings are saved as .txt (t and six joints per line)")
     t, q = robot.teach(seconds)

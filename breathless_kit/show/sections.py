@@ -187,6 +187,9 @@ class CuePlayer:
             if self.dancer is not None:
                 self.dancer.before("teach", r, seconds)
             t, q = r.teach(seconds)
+            from ..robot.teach import save_recording_safely   # the dancer's raw recording is never lost
+
+            save_recording_safely(self._rec_path(plan).with_suffix(".raw.txt"), t, q, beside=self.state_path)
             t, q = clean_recording(t, q)
             tr, qr = replay(q, plan.body_duration - seconds, self.show.rate)
             report = lint(tr, qr, profile=self.profile, recording=True, source=f"teach cue {cue.index + 1}")
