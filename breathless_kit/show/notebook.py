@@ -53,6 +53,9 @@ def code_literal(flag: str, value: str) -> str:
 
 def notebook_cells(sheet_path, robot: str = "sim", notebook_dir=None) -> list:
     """The cells as ``(kind, source)`` pairs (kind ``"markdown"`` or ``"code"``)."""
+    from ..options import check_robot
+
+    check_robot("--robot", robot)
     sheet = load_sheet(sheet_path)
     rel = os.path.relpath(Path(sheet_path).resolve(), Path(notebook_dir or ".").resolve())
     cells = [

@@ -128,7 +128,8 @@ def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, 
     workdir = Path(workdir) if workdir else Path(tempfile.mkdtemp(prefix="breathless-rehearsal-"))
     workdir.mkdir(parents=True, exist_ok=True)
     state_path, log_path = workdir / "state.json", workdir / "show.jsonl"
-    for p in [state_path, log_path, workdir / ARM_FILE, *workdir.glob("state.teach*.npy"), *workdir.glob("state.teach*.raw.txt")]:
+    for p in [state_path, log_path, workdir / ARM_FILE, *workdir.glob("state.teach*.npy"),
+              *workdir.glob("state.teach*.raw.txt")]:
         p.unlink(missing_ok=True)
     config = {"sheet": str(Path(sheet).resolve()), "fast": fast, "seed": seed, "faults": plan,
               "state": str(state_path), "log": str(log_path), "display": display, "osc": osc}
