@@ -171,6 +171,23 @@ def test_a_sheet_folder_named_like_code_stays_a_string(corpus, tmp_path, monkeyp
                        outputs=[tmp_path / "x.ipynb"])
 
 
+def test_the_notebook_of_a_hostile_sheet_runs_in_a_real_kernel(corpus, tmp_path):
+    """The generated notebook's first cells, executed by a real IPython kernel (nbclient): the
+    folder name that tried to run code is only the sheet path, and the show opens from it."""
+    from nbclient import NotebookClient
+
+    nb_path = tmp_path / "live.ipynb"
+    assert_ended_cleanly(run(["notebook", corpus["sheets"][INJECTION][0], "-o", nb_path]), allowed=(0,))
+    nb = nbformat.read(str(nb_path), as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    nb.cells = code[:2] + [nbformat.v4.new_code_cell("print(repr(SHEET), show.summary()['cues'])")]
+    nb.cells.insert(0, nbformat.v4.new_code_cell(f"import sys; sys.path.insert(0, {str(ROOT)!r})"))
+    NotebookClient(nb, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
+    printed = nb.cells[-1].outputs[0]["text"]
+    assert INJECTION in printed and printed.strip().endswith(" 1")   # one cue, opened from that path
+    assert not (tmp_path / "PWNED").exists() and not (ROOT / "PWNED").exists()
+
+
 def test_music_outside_the_sheet_folder_is_named(corpus):
     o = run(["lint", corpus["sheets"]["music_outside"][0]])
     assert_ended_cleanly(o, allowed=(0, 1))
