@@ -5,7 +5,7 @@ commands) with standard output and error captured, a wall-clock budget enforced 
 SIGALRM (a hang fails the test instead of stalling it) and, optionally, the peak of
 Python-tracked memory (``tracemalloc``; numpy reports its buffers to it). Any exception
 that escapes ``main()`` is a traceback the user would have seen. :func:`run_process`
-is the real exit path: a subprocess whose peak resident memory (``ru_maxrss``) is
+is the real exit path: a subprocess whose peak resident memory (``VmHWM``) is
 reported by the small driver below.
 
 ``BREATHLESS_FUZZ=long`` (``make fuzz``) raises the number of generated examples.
@@ -94,14 +94,17 @@ def run(argv, budget_s: float = TIME_BUDGET_S, memory: bool = False, stdin: str 
     return Outcome(argv, code, out.getvalue(), err.getvalue(), seconds, peak, crash)
 
 
+# Peak resident memory of this process image: VmHWM (ru_maxrss is not usable here: Linux carries
+# the forking parent's peak over into the child, so it would report pytest's own size).
 DRIVER = """
-import json, resource, sys
+import json, sys
 from breathless_kit.cli import main
 try:
     code = main(sys.argv[2:])
 finally:
+    hwm = [l for l in open("/proc/self/status") if l.startswith("VmHWM:")][0].split()[1]
     with open(sys.argv[1], "w") as f:
-        json.dump({"maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}, f)
+        json.dump({"maxrss_mb": int(hwm) / 1024}, f)
 sys.exit(code)
 """
 

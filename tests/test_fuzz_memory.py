@@ -1,7 +1,7 @@
 """Bounded memory whatever the input's length (issue 11 §4): measured, not timed.
 
 A trajectory CSV is linted in chunks: the peak resident memory of ``breathless lint``
-(a subprocess, ``ru_maxrss``) on a file ten times longer stays the same within a few
+(a subprocess, its ``VmHWM``) on a file ten times longer stays the same within a few
 tens of MB, and under the 500 MB budget. ``make fuzz`` runs the 10⁷-row file and a
 motif of the longest allowed duration (24 h).
 """
