@@ -121,7 +121,9 @@ def exposed_host_warning(host: str, port) -> str | None:
     try:
         ip = ipaddress.ip_address(host)
     except ValueError:
-        return None if host in ("localhost",) else f"the display is bound to {host}; anyone who can reach it can see it"
+        if host == "localhost":
+            return None
+        return f"warning: the display listens on {host}; anyone who can reach that address can open it"
     if ip.is_loopback:
         return None
     if ip.is_unspecified:
