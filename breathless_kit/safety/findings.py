@@ -126,8 +126,7 @@ from ..problems import POLICIES  # noqa: E402  (the one policy vocabulary of the
 
 def enforce(report: Report, policy: str = "strict") -> Report:
     """Apply a policy: ``strict`` raises :class:`SafetyError` on any finding; ``advisory`` returns."""
-    if policy not in POLICIES:
-        raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
-    if policy == "strict" and not report.ok:
-        raise SafetyError(report)
+    from ..problems import decide
+
+    decide(report.findings, lambda _message: SafetyError(report), policy)   # the kit's one policy
     return report
