@@ -17,16 +17,13 @@ from pathlib import Path
 import numpy as np
 
 
-def _write(path: Path, rows: int, block: int = 200_000):
-    from breathless_kit.trajectory import CSV_HEADER
+def _write(path: Path, rows: int):
+    from breathless_kit.motif import parse_motif
+    from breathless_kit.trajectory import save_trajectory_chunks
 
-    with open(path, "w") as f:
-        f.write(CSV_HEADER + "\n")
-        for i in range(0, rows, block):
-            t = np.arange(i, min(i + block, rows)) / 500.0
-            q = np.tile([np.pi, -1.9, 1.0, -0.65, -np.pi / 2, 0.0], (t.size, 1))
-            q[:, 2] += 0.2 * np.sin(0.5 * t)
-            np.savetxt(f, np.column_stack([t, q]), delimiter=",", fmt="%.6f")
+    motif = parse_motif({"name": "long", "duration": (rows - 1) / 500.0,
+                         "joints": {"elbow": {"offset": 1, "terms": [{"amp": 0.2, "freq": 0.08}]}}})
+    save_trajectory_chunks(path, motif.sample_chunks(500.0))
 
 
 def _whole_file(path: Path) -> int:

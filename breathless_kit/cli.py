@@ -47,7 +47,7 @@ def register(sub):
 
 def _cmd_sample(args) -> int:
     from .motif import load_motif
-    from .trajectory import CSV_HEADER
+    from .trajectory import CSV_HEADER, save_trajectory_chunks
 
     from .files import check_output
 
@@ -61,27 +61,11 @@ def _cmd_sample(args) -> int:
                         f"{MAX_SAMPLES:.0e} fit in memory; lower --rate or the motif's duration")
     import numpy as np
 
-    from .files import atomic_path
-
     chunks = motif.sample_chunks(args.rate)   # written chunk by chunk: bounded memory for any duration
     if args.output:
         total = int(np.floor(motif.duration * args.rate + 1e-9)) + 1
-        last = motif._times(args.rate, total - 1, None)
-        total += last.size - 1                 # the end sample when duration is not on the grid
-        with atomic_path(args.output) as tmp:
-            if args.output.lower().endswith(".npy"):
-                out = np.lib.format.open_memmap(tmp, mode="w+", dtype=float, shape=(total, 7))
-                i = 0
-                for t, q in chunks:
-                    out[i:i + t.size, 0], out[i:i + t.size, 1:] = t, q
-                    i += t.size
-                out.flush()
-                del out
-            else:
-                with open(tmp, "w") as f:
-                    f.write(CSV_HEADER + "\n")
-                    for t, q in chunks:
-                        np.savetxt(f, np.column_stack([t, q]), delimiter=",", fmt="%.9g")
+        total += motif._times(args.rate, total - 1, None).size - 1   # the end sample when off the grid
+        save_trajectory_chunks(args.output, chunks, total)
         print(f"{args.output}: {total} samples, {motif.duration:g} s at {args.rate:g} Hz")
     else:
         sys.stdout.write(CSV_HEADER + "\n")

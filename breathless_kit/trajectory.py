@@ -212,6 +212,38 @@ def save_trajectory(path, t, q) -> Path:
     return path
 
 
+def save_trajectory_chunks(path, chunks, total: int | None = None) -> int:
+    """Write ``(t, q)`` chunks as one trajectory file, chunk by chunk (bounded memory), atomically.
+
+    ``.npy`` needs ``total`` (the number of samples) to lay out the array; returns the samples written.
+    """
+    from .files import atomic_path
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in TRAJECTORY_SUFFIXES:
+        raise TrajectoryError(f"{path}: unknown trajectory format {suffix!r}; use .csv, .txt or .npy")
+    n = 0
+    with atomic_path(path) as tmp:
+        if suffix == ".npy":
+            out = np.lib.format.open_memmap(tmp, mode="w+", dtype=float, shape=(total, 7))
+            for t, q in chunks:
+                out[n:n + len(t), 0], out[n:n + len(t), 1:] = t, q
+                n += len(t)
+            out.flush()
+            del out
+            if n != total:
+                raise ValueError(f"{n} samples written, {total} announced")
+        else:
+            with open(tmp, "w") as f:
+                if suffix == ".csv":
+                    f.write(CSV_HEADER + "\n")
+                for t, q in chunks:
+                    np.savetxt(f, np.column_stack([t, q]), delimiter="," if suffix == ".csv" else " ", fmt="%.9g")
+                    n += len(t)
+    return n
+
+
 def uniform_rate(t: np.ndarray) -> float:
     """The sample rate of uniformly spaced times (Hz); NaN when the spacing varies."""
     dt = np.diff(t)

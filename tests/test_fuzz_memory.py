@@ -10,19 +10,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fuzz_support import LONG, MEMORY_BUDGET_MB, run_process
+from fuzz_support import LONG, MEMORY_BUDGET_MB, run, run_process
 
 
-def _csv(path, rows: int, block: int = 200_000):
-    from breathless_kit.trajectory import CSV_HEADER
-
-    with open(path, "w") as f:
-        f.write(CSV_HEADER + "\n")
-        for i in range(0, rows, block):
-            t = np.arange(i, min(i + block, rows)) / 500.0
-            q = np.tile([np.pi, -1.9, 1.0, -0.65, -np.pi / 2, 0.0], (t.size, 1))
-            q[:, 2] += 0.2 * np.sin(0.5 * t)
-            np.savetxt(f, np.column_stack([t, q]), delimiter=",", fmt="%.6f")
+def _csv(path, rows: int):
+    """A ``rows``-sample CSV written by ``breathless sample`` itself (chunk by chunk)."""
+    motif = path.with_suffix(".yaml")
+    motif.write_text(f"name: long\nduration: {(rows - 1) / 500}\njoints:\n  elbow: {{offset: 1, terms: "
+                     "[{amp: 0.2, freq: 0.08}]}\n")
+    o = run(["sample", motif, "-o", path])
+    assert o.code == 0 and f"{rows} samples" in o.out, o.describe()
     return path
 
 
