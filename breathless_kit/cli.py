@@ -18,7 +18,7 @@ import sys
 from .errors import UserError
 
 MAX_SAMPLES = 5e7
-"""Most samples ``breathless sample`` writes in one go (about 2.8 GB as N×7 floats)."""
+"""Most samples ``breathless sample`` writes (streamed chunk by chunk; 2.8 GB as an N×7 .npy)."""
 
 # Modules that add subcommands: each has ``register(subparsers)``; a subcommand's
 # handler takes the parsed arguments and returns the exit status.

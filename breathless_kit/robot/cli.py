@@ -151,11 +151,10 @@ def _cmd_detect_tap(args) -> int:
 
 
 def _cmd_teach(args) -> int:
-    from .connect import connect
-    from .teach import save_recording_safely
-
     from ..files import check_output
     from ..options import check_seconds
+    from .connect import connect
+    from .teach import save_recording_safely
 
     check_output(args.output, "-o", (".txt",))
     _check_options(args)
@@ -172,13 +171,12 @@ def _cmd_teach(args) -> int:
 
 
 def _cmd_replay(args) -> int:
+    from ..options import check_take
     from .connect import connect
     from .teach import load_recording, prepare_replay
 
     _check_options(args, None, args.gain)
     t, q = load_recording(args.recording)
-    from ..options import check_take
-
     check_take(args.recording, t)
     tc, qc, _ = prepare_replay(t, q, args.profile, source=args.recording)
     with connect(args.robot, profile=args.profile) as robot:
