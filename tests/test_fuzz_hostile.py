@@ -166,6 +166,14 @@ def test_a_sheet_folder_named_like_code_stays_a_string(corpus, tmp_path, monkeyp
     exec(compile(first, "cell", "exec"), namespace)   # the operator's first cell, run as JupyterLab would
     assert not (tmp_path / "PWNED").exists()
     assert namespace["ROBOT"] == "sim" and namespace["SHEET"].endswith(INJECTION)
+    newline = sheet.parent / "show\nROBOT = 'ur:10.0.0.1'"      # a newline in the folder name
+    sheet.rename(newline)
+    try:
+        assert_refused(run(["notebook", newline, "-o", tmp_path / "n.ipynb"]), "control characters",
+                       outputs=[tmp_path / "n.ipynb"])
+        assert_ended_cleanly(run(["lint", newline]), allowed=(0, 1))   # the sheet itself is fine
+    finally:
+        newline.rename(sheet)
     for robot in ("sim\n", 'sim"\nimport os', "ur:10.0.0.1\x00"):
         assert_refused(run(["notebook", sheet, "-o", tmp_path / "x.ipynb", "--robot", robot]), "--robot",
                        outputs=[tmp_path / "x.ipynb"])
