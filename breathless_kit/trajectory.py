@@ -117,9 +117,9 @@ def save_trajectory(path, t, q) -> Path:
     if suffix == ".npy":
         np.save(path, data)
     elif suffix == ".csv":
-        np.savetxt(path, data, delimiter=",", header=CSV_HEADER, comments="", fmt="%.9g")
+        np.savetxt(path, data, delimiter=",", header=CSV_HEADER, comments="", fmt="%.12g")
     elif suffix == ".txt":
-        np.savetxt(path, data, fmt="%.9g")
+        np.savetxt(path, data, fmt="%.12g")
     else:
         raise TrajectoryError(f"{path}: unknown trajectory format {suffix!r}; use .csv, .txt or .npy")
     return path

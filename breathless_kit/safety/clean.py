@@ -1,17 +1,24 @@
-"""Clean a teach recording so it can be replayed: ``breathless clean RECORDING -o OUT.csv``.
+"""Clean any recording so it can be replayed: ``breathless clean RECORDING -o OUT.csv``.
 
-Raw recordings are stair-stepped (each reading repeated 3–4 times at 500 Hz when
-the reader polled slower than the controller) and start and end mid-motion.
-:func:`clean_recording`:
+Inputs come stair-stepped (a 500 Hz teach recording whose reader polled slower than
+the controller: each reading repeated 3–4 times), at other rates (250 Hz pose tracks
+made of straight lines between 12.5 Hz keyframes, 10 Hz servo targets as a script
+streamed them), with gaps and uneven stamps, starting and ending mid-motion.
+:func:`clean`:
 
 1. drops the stale repeats, keeping each reading at the time it first appeared;
-2. re-times the readings onto a uniform grid at ``rate`` Hz (linear between them);
-3. smooths with the widest Gaussian (σ from 0.12 s down to 5 ms) that keeps the
-   path within ``max_deviation`` rad of every kept reading;
-4. brings both ends to rest with jerk-limited ramps (a stop ramp after the end, and
-   a time-reversed stop ramp before the start), so the replay starts and ends still.
+2. re-times the readings onto a uniform grid at ``rate`` Hz, straight between them (the
+   recorded path is the polyline through the readings, whatever their spacing);
+3. smooths with the widest Gaussian (σ from 0.12 s down to 5 ms) that keeps every
+   sample within ``max_deviation`` rad of the recorded path, measured geometrically:
+   the joint-space distance to the nearest point of that polyline (:func:`path_deviation`);
+4. retimes (:func:`breathless_kit.safety.retime.retime` with ``rest=True``): slowed only
+   where a speed check fails, timing kept elsewhere, both ends brought to rest along the
+   path by the time law itself (no ramp leaves the recorded path, and the ramps into a
+   fast motion keep the jerk limit).
 
-The output ``(t, q)`` starts at t = 0.
+The output ``(t, q)`` starts at t = 0 and passes the lint with ``profile``; checks that
+slowing cannot fix raise :class:`~breathless_kit.safety.retime.RetimeRefused`.
 """
 from __future__ import annotations
 
@@ -21,15 +28,18 @@ import numpy as np
 
 from ..errors import TrajectoryError
 from .profiles import get_profile
-from .transitions import stop_ramp
 
 SIGMAS = (0.12, 0.09, 0.06, 0.04, 0.03, 0.02, 0.012, 0.008, 0.005)
 """Gaussian widths tried, seconds, widest first."""
 
+WINDOW = 16
+"""Recorded segments searched on either side of the time-aligned one for the nearest point."""
+
 
 @dataclass
 class CleanInfo:
-    """What :func:`clean` did: readings kept / given, σ (s), the largest deviation (rad)."""
+    """What :func:`clean` did: readings kept / given, σ (s), the largest geometric deviation
+    (rad) of the smoothed path from the recorded one, the rest ramps (s) and the retiming."""
 
     readings: int
     samples_in: int
@@ -37,6 +47,12 @@ class CleanInfo:
     deviation: float
     ramp_in: float
     ramp_out: float
+    retime: object = None
+
+    def lines(self) -> list[str]:
+        head = (f"{self.samples_in} samples, {self.readings} distinct readings; smoothed "
+                f"(σ {self.sigma * 1000:.0f} ms, within {self.deviation:.4f} rad of the recorded path)")
+        return [head] + (self.retime.lines() if self.retime is not None else [])
 
 
 def distinct_readings(t, q):
@@ -57,59 +73,93 @@ def _smooth(q: np.ndarray, sigma_samples: float) -> np.ndarray:
     return gaussian_filter1d(qp, sigma_samples, axis=0, mode="nearest")[pad:pad + q.shape[0]]
 
 
-def clean(t, q, max_deviation: float = 0.02, rate: float = 500.0, profile="stage"):
-    """:func:`clean_recording` plus a :class:`CleanInfo` describing what was done."""
-    if not 0 < max_deviation <= 0.02:
-        raise ValueError("max_deviation must be in (0, 0.02] rad")
-    t_in = np.asarray(t, dtype=float).reshape(-1)
-    tk, qk = distinct_readings(t, q)
-    if tk.size < 4:
-        raise TrajectoryError(f"the recording holds only {tk.size} distinct readings; record longer "
-                              "(at least a few hundred milliseconds of motion)")
+def path_deviation(tu, qu, tk, qk, window: int = WINDOW, block: int = 65536) -> float:
+    """Largest distance (rad, joint-space Euclidean) from the samples ``(tu, qu)`` to the
+    polyline through the readings ``qk`` (at times ``tk``).
+
+    For each sample only the ``window`` segments either side of the one at its time are
+    searched: the minimum over fewer segments is never below the true nearest distance,
+    so this is an upper bound (exact whenever the nearest point lies in the window).
+    """
+    if qk.shape[0] < 2:
+        return float(np.linalg.norm(qu - qk[0], axis=1).max())
+    nseg = qk.shape[0] - 1
+    worst = 0.0
+    a_all, d_all = qk[:-1], np.diff(qk, axis=0)
+    dd_all = np.einsum("ij,ij->i", d_all, d_all)
+    for c in range(0, tu.size, block):
+        p = qu[c:c + block]
+        base = np.clip(np.searchsorted(tk, tu[c:c + block]) - 1, 0, nseg - 1)
+        best = np.full(p.shape[0], np.inf)
+        for o in range(-window, window + 1):
+            i = np.clip(base + o, 0, nseg - 1)
+            a, d, dd = a_all[i], d_all[i], dd_all[i]
+            w = np.einsum("ij,ij->i", p - a, d) / np.where(dd > 0, dd, 1.0)
+            w = np.clip(w, 0.0, 1.0)
+            r = p - a - w[:, None] * d
+            best = np.minimum(best, np.einsum("ij,ij->i", r, r))
+        worst = max(worst, float(np.sqrt(best.max())))
+    return worst
+
+
+def _uniform(tk, qk, rate):
     dt = 1.0 / rate
     n = int(np.floor((tk[-1] - tk[0]) / dt + 1e-9)) + 1
     tu = tk[0] + np.arange(n) * dt
     qu = np.column_stack([np.interp(tu, tk, qk[:, j]) for j in range(6)])
-    chosen = None
+    return tu, qu
+
+
+def smooth_path(t, q, max_deviation: float = 0.02, rate: float = 500.0):
+    """Steps 1–3: ``(tu, qs, sigma, deviation, readings)`` — uniform, smoothed, on the recorded path."""
+    if not 0 < max_deviation <= 0.02:
+        raise ValueError("max_deviation must be in (0, 0.02] rad")
+    tk, qk = distinct_readings(t, q)
+    if tk.size < 4:
+        raise TrajectoryError(f"the recording holds only {tk.size} distinct readings; record longer "
+                              "(at least a few hundred milliseconds of motion)")
+    tu, qu = _uniform(tk, qk, rate)
+    if tu.size < 8:
+        raise TrajectoryError(f"the recording lasts only {tk[-1] - tk[0]:.3f} s; record longer "
+                              "(at least a few hundred milliseconds of motion)")
     for sigma in SIGMAS:
         qs = _smooth(qu, sigma * rate)
-        at = np.column_stack([np.interp(tk, tu, qs[:, j]) for j in range(6)])
-        dev = float(np.abs(at - qk).max())
+        dev = path_deviation(tu, qs, tk, qk)
         if dev <= 0.9 * max_deviation:
-            chosen = (sigma, qs, dev)
-            break
-    if chosen is None:  # even the narrowest smoothing deviates: keep the re-timed readings
-        qs = qu
-        at = np.column_stack([np.interp(tk, tu, qs[:, j]) for j in range(6)])
-        chosen = (0.0, qu, float(np.abs(at - qk).max()))
-    sigma, qs, dev = chosen
+            return tu, qs, sigma, dev, tk.size
+    return tu, qu, 0.0, path_deviation(tu, qu, tk, qk), tk.size  # on the polyline itself
+
+
+def clean(t, q, max_deviation: float = 0.02, rate: float = 500.0, profile="stage", stage=None, source=None):
+    """:func:`clean_recording` plus a :class:`CleanInfo` describing what was done.
+
+    Raises :class:`~breathless_kit.safety.retime.RetimeRefused` when a check that slowing
+    cannot fix fails (position, self-collision, floor, stand, dancer zone).
+    """
+    from .retime import retime
+
     p = get_profile(profile)
-    v0 = (qs[1] - qs[0]) / dt
-    a0 = (qs[2] - 2 * qs[1] + qs[0]) / dt**2
-    v1 = (qs[-1] - qs[-2]) / dt
-    a1 = (qs[-1] - 2 * qs[-2] + qs[-3]) / dt**2
-    lim = p.acceleration * 0.9
-    _, r_in = stop_ramp(qs[0], -v0, np.clip(a0, -lim, lim), p, dt)
-    _, r_out = stop_ramp(qs[-1], v1, np.clip(a1, -lim, lim), p, dt)
-    out = np.concatenate([r_in[::-1], qs[1:], r_out[1:]])
-    t_out = np.arange(out.shape[0]) * dt
-    info = CleanInfo(readings=int(tk.size), samples_in=int(t_in.size), sigma=sigma, deviation=dev,
-                     ramp_in=(r_in.shape[0] - 1) * dt, ramp_out=(r_out.shape[0] - 1) * dt)
-    return (t_out, out), info
+    t_in = np.asarray(t, dtype=float).reshape(-1)
+    tu, qs, sigma, dev, readings = smooth_path(t, q, max_deviation, rate)
+    t2, q2, rinfo = retime(tu - tu[0], qs, p, stage, rest=True, source=source)
+    info = CleanInfo(readings=int(readings), samples_in=int(t_in.size), sigma=sigma, deviation=dev,
+                     ramp_in=rinfo.ramp_in, ramp_out=rinfo.ramp_out, retime=rinfo)
+    return (t2, q2), info
 
 
-def clean_recording(t, q, max_deviation: float = 0.02, rate: float = 500.0, profile="stage"):
-    """A replayable trajectory from a raw teach recording.
+def clean_recording(t, q, max_deviation: float = 0.02, rate: float = 500.0, profile="stage", stage=None):
+    """A replayable trajectory from a raw recording (see the module docstring).
 
     Parameters
     ----------
-    t : array-like, shape (N,), s — controller timestamps; repeats allowed
+    t : array-like, shape (N,), s — timestamps; repeats and uneven steps allowed
     q : array-like, shape (N, 6), rad
-    max_deviation : rad, at most 0.02 — how far the smoothed path may stray from a reading
+    max_deviation : rad, at most 0.02 — how far the smoothed path may stray from the recorded one
     rate : Hz of the output
 
     Returns
     -------
-    (t, q) : (M,) s from 0, and (M, 6) rad, uniform at ``rate``, at rest at both ends.
+    (t, q) : (M,) s from 0, and (M, 6) rad, uniform at ``rate``, at rest at both ends,
+    lint-clean with ``profile``.
     """
-    return clean(t, q, max_deviation, rate, profile)[0]
+    return clean(t, q, max_deviation, rate, profile, stage)[0]

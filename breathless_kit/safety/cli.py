@@ -107,10 +107,10 @@ def _cmd_lint(args) -> int:
 
 
 def _cmd_clean(args) -> int:
-    from ..trajectory import load_trajectory, save_trajectory
+    from ..trajectory import load_trajectory
     from .clean import clean
-    from .lint import lint
     from .profiles import get_profile
+    from .retime import RetimeRefused
 
     get_profile(args.profile)
     if not 0 < args.max_deviation <= 0.02:
@@ -121,11 +121,40 @@ def _cmd_clean(args) -> int:
     if out.suffix.lower() not in TRAJECTORY_SUFFIXES:
         raise UserError(f"-o {out}: give a .csv, .txt or .npy file")
     t, q = load_trajectory(args.recording, allow_repeated_times=True)
-    (tc, qc), info = clean(t, q, args.max_deviation, args.rate, args.profile)
-    save_trajectory(out, tc, qc)
-    report = lint(tc, qc, args.profile, source=str(out))
-    print(f"{args.recording}: {info.samples_in} samples, {info.readings} distinct readings; smoothed "
-          f"(σ {info.sigma * 1000:.0f} ms, within {info.deviation:.4f} rad of the recording), ramps "
-          f"{info.ramp_in:.2f} s in / {info.ramp_out:.2f} s out")
+    try:
+        (tc, qc), info = clean(t, q, args.max_deviation, args.rate, args.profile, source=args.recording)
+    except RetimeRefused as e:
+        print(e.report.summary())
+        print(f"{args.recording}: slowing down cannot fix this; nothing written to {out}")
+        return 1
+    print(f"{args.recording}: " + "\n".join(info.lines()))
+    report = write_checked(out, tc, qc, args.profile)
     print(report.summary())
+    if not report.ok:
+        print(f"nothing written to {out}")
     return 0 if report.ok else 1
+
+
+def write_checked(out, t, q, profile="stage", stage=None):
+    """Write ``(t, q)`` to ``out`` only if the file, read back, passes the lint; returns that lint.
+
+    The verdict is the file's, after its number formatting: it is written beside ``out``,
+    read back and linted, and moved into place only when clean (otherwise removed).
+    """
+    import os
+
+    from ..trajectory import load_trajectory, save_trajectory
+    from .lint import lint
+
+    out = Path(out)
+    tmp = out.with_name(f".{out.stem}.checking{out.suffix}")
+    try:
+        save_trajectory(tmp, t, q)
+        tb, qb = load_trajectory(tmp)
+        report = lint(tb, qb, profile, stage=stage, source=str(out))
+        if report.ok:
+            os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return report
