@@ -10,8 +10,11 @@ streamed them), with gaps and uneven stamps, starting and ending mid-motion.
 2. re-times the readings onto a uniform grid at ``rate`` Hz, straight between them (the
    recorded path is the polyline through the readings, whatever their spacing);
 3. smooths with the widest Gaussian (σ from 0.12 s down to 5 ms) that keeps every
-   sample within ``max_deviation`` rad of the recorded path, measured geometrically:
-   the joint-space distance to the nearest point of that polyline (:func:`path_deviation`);
+   sample within ``max_deviation`` rad of the recorded path *at its own time* (joint-space
+   distance to the recorded pose at the same instant). That bounds the geometric
+   deviation (distance to the nearest point of the recorded polyline, reported by
+   :func:`path_deviation`) and also keeps the timing: a wide Gaussian that stayed on the
+   path but lagged or rushed along it would move the dancer's accents;
 4. retimes (:func:`breathless_kit.safety.retime.retime` with ``rest=True``): slowed only
    where a speed check fails, timing kept elsewhere, both ends brought to rest along the
    path by the time law itself (no ramp leaves the recorded path, and the ramps into a
@@ -124,9 +127,9 @@ def smooth_path(t, q, max_deviation: float = 0.02, rate: float = 500.0):
                               "(at least a few hundred milliseconds of motion)")
     for sigma in SIGMAS:
         qs = _smooth(qu, sigma * rate)
-        dev = path_deviation(tu, qs, tk, qk)
-        if dev <= 0.9 * max_deviation:
-            return tu, qs, sigma, dev, tk.size
+        diff = qs - qu
+        if np.sqrt(np.einsum("ij,ij->i", diff, diff).max()) <= 0.9 * max_deviation:
+            return tu, qs, sigma, path_deviation(tu, qs, tk, qk), tk.size
     return tu, qu, 0.0, path_deviation(tu, qu, tk, qk), tk.size  # on the polyline itself
 
 
