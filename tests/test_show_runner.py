@@ -137,7 +137,7 @@ def test_operator_commands(short, tmp_path):
         r2.command("jump")
 
 
-def test_unsafe_teach_recording_is_not_replayed(short, tmp_path):
+def test_too_fast_teach_recording_is_slowed_and_replayed(short, tmp_path):
     class Rushed(SimDancer):            # she yanks the shoulder at 2 rad/s: beyond the stage profile's 1.2
         def before(self, kind, robot, seconds):
             if kind == "teach":
@@ -148,13 +148,23 @@ def test_unsafe_teach_recording_is_not_replayed(short, tmp_path):
             else:
                 super().before(kind, robot, seconds)
 
-    r = Runner(short, lambda: connect("sim", seed=3), tmp_path / "s.json", tmp_path / "l.jsonl", auto=True,
-               dancer=Rushed(3), durable=False)
+    r = Runner(short, lambda: connect("sim", seed=3), tmp_path / "s.json", tmp_path / "l.jsonl", auto=True, dancer=Rushed(3),
+               durable=False)
     assert r.run().phase == "done"
-    rec = events(read_log(tmp_path / "l.jsonl"), "teach_recorded")[0]
-    assert not rec["ok"] and any("shoulder_pan" in h for h in rec["findings"])
+    log = read_log(tmp_path / "l.jsonl")
+    rec = events(log, "teach_recorded")[0]
+    assert rec["ok"] and rec["stretch"] > 1.05
+    assert rec["spans"] and any("velocity shoulder_pan" in s for s in rec["spans"])
     saved = np.load(tmp_path / "s.teach002.npy")
-    assert np.ptp(saved[:, 1:], axis=0).max() == 0           # the replay holds still
+    assert np.ptp(saved[:, 1], axis=0) > 0.9                 # the replay moves the whole gesture
+    v = np.abs(np.diff(saved[:, 1:], axis=0)).max(axis=0) / 0.002
+    assert v[0] <= 1.2                                      # … at the speed the stage profile allows
+    # what the cue streams: the replay of the saved recording, moving, ending at rest
+    plan = short.plans[2]
+    from breathless_kit.show.sections import replay
+
+    tr, qr = replay(saved[:, 1:], plan.body_duration - plan.cue.material.args.get("seconds", 10.0))
+    assert np.ptp(qr[:, 0]) > 0.9 and np.abs(np.diff(qr[-3:], axis=0)).max() < 1e-9  # moves, ends at rest
 
 
 def test_state_file_survives_kill_at_any_instant(tmp_path):

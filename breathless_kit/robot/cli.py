@@ -15,6 +15,8 @@ def register(sub):
     p.add_argument("--stats", help="write streaming figures to STATS.json")
     p.add_argument("--lookahead", type=float, default=0.2, help="servoJ lookahead, s (0.03–0.2; default 0.2)")
     p.add_argument("--gain", type=float, default=None, help="servoJ gain (100–2000; default 1000, 400 for recordings)")
+    p.add_argument("--fit", action="store_true",
+                   help="retime a too-fast trajectory: slow it down only where a speed limit fails")
     p.set_defaults(func=_cmd_play)
 
     p = sub.add_parser("detect-tap", help="find the first tap in a force log (CSV t,fx,fy,fz in N)")
@@ -91,7 +93,18 @@ def _cmd_play(args) -> int:
     if recording or (t.size > 1 and np.ptp(np.diff(t)) > 1e-6):
         t, q = clean_recording(t, q)
     t = t - t[0]
-    enforce(lint(t, q, args.profile, recording=recording, motif=motif, source=args.source), "strict")
+    report = lint(t, q, args.profile, recording=recording, motif=motif, source=args.source)
+    if not report.ok and getattr(args, "fit", False) and motif is None:
+        from ..safety.retime import retime
+
+        t, q, info = retime(t, q, args.profile, source=args.source)  # refuses what slowing cannot fix
+        print(f"{args.source}: " + "\n".join(info.lines()))
+        report = info.report
+    elif not report.ok and motif is None and report.kinds() <= {"velocity", "acceleration", "jerk", "tcp_speed"}:
+        from ..safety import SafetyError
+
+        raise _with_fit_hint(SafetyError(report))
+    enforce(report, "strict")
     gain = args.gain if args.gain is not None else (400 if recording else 1000)
     with connect(args.robot, profile=args.profile) as robot:
         _governed(robot, robot.move_to_start, t, q)
@@ -105,6 +118,13 @@ def _cmd_play(args) -> int:
           f"period p99 {figures['period_ms']['p99']:.3f} ms, {figures['deadline_misses']} deadline misses, "
           f"max tracking error {figures['max_tracking_error_rad']:.4f} rad")
     return 0
+
+
+def _with_fit_hint(err):
+    """The strict lint's error, naming ``--fit`` (only speed limits failed: slowing down fixes it)."""
+    err.message += "\n  only speed limits fail: `breathless play … --fit` retimes it (slower only where needed)"
+    err.args = (err.message,)
+    return err
 
 
 def _cmd_detect_tap(args) -> int:
@@ -148,7 +168,8 @@ def _cmd_replay(args) -> int:
 
     parse_robot(args.robot)
     t, q = load_recording(args.recording)
-    tc, qc, _ = prepare_replay(t, q, args.profile, source=args.recording)
+    tc, qc, _, info = prepare_replay(t, q, args.profile, source=args.recording, with_info=True)
+    print(f"{args.recording}: " + "\n".join(info.retime.lines()))
     with connect(args.robot, profile=args.profile) as robot:
         _governed(robot, robot.move_to_start, tc, qc)
         stats = _governed(robot, robot.play, tc, qc, gain=args.gain)

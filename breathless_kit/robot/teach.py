@@ -31,17 +31,22 @@ def load_recording(path) -> tuple[np.ndarray, np.ndarray]:
     return load_trajectory(path, allow_repeated_times=True)
 
 
-def prepare_replay(t, q, profile="stage", policy: str = "strict", source: str | None = None):
-    """Clean a recording and lint it; returns ``(t, q, report)`` at 500 Hz.
+def prepare_replay(t, q, profile="stage", policy: str = "strict", source: str | None = None,
+                   with_info: bool = False):
+    """Clean and retime a recording (slowed where it is too fast) and lint it; returns
+    ``(t, q, report)`` at 500 Hz, plus the :class:`~breathless_kit.safety.clean.CleanInfo`
+    (stretch, slowed spans) when ``with_info``.
 
-    With ``policy="strict"`` a finding raises ``SafetyError`` (nothing moves).
+    What slowing cannot fix raises ``SafetyError`` (nothing moves); so does any finding
+    with ``policy="strict"``.
     """
-    from ..safety import clean_recording, enforce, lint
+    from ..safety import clean, enforce, lint
 
-    tc, qc = clean_recording(np.asarray(t, dtype=float), np.asarray(q, dtype=float))
+    (tc, qc), info = clean(np.asarray(t, dtype=float), np.asarray(q, dtype=float), profile=profile,
+                           source=source)
     report = lint(tc, qc, profile, recording=True, source=source)
     enforce(report, policy)
-    return tc, qc, report
+    return (tc, qc, report, info) if with_info else (tc, qc, report)
 
 
 def record(robot, seconds: float, path=None) -> tuple[np.ndarray, np.ndarray]:

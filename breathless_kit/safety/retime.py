@@ -450,7 +450,8 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
     t : (N,) s, uniformly spaced (any rate)
     q : (N, 6) rad
     profile, stage : as for :func:`lint`
-    rest : also bring both ends to rest along the path (ramps of the time law)
+    rest : also bring both ends (True / ``"both"``), or only ``"start"`` or ``"end"``, to rest
+        along the path (ramps of the time law)
     max_blend : longest blend (s of output time) on either side of a slowed span
 
     Returns
@@ -480,8 +481,10 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
         raise RetimeRefused(refused)
     n = t.size
     need, code = needs(q, dt, p, st)
-    ramp_in = _ramp_samples(q, dt, p, 0) if rest else 0
-    ramp_out = _ramp_samples(q, dt, p, -1) if rest else 0
+    if rest not in (False, True, "start", "end", "both"):
+        raise ValueError(f"rest must be False, True, 'start', 'end' or 'both', got {rest!r}")
+    ramp_in = _ramp_samples(q, dt, p, 0) if rest in (True, "both", "start") else 0
+    ramp_out = _ramp_samples(q, dt, p, -1) if rest in (True, "both", "end") else 0
     lims_check = CHECK
     rounds = 0
     while True:
@@ -544,4 +547,26 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
     return t2, q2, info
 
 
-__all__ = ["RetimeInfo", "RetimeRefused", "SPEED_KINDS", "Span", "needs", "refusals", "retime"]
+def stop_along_path(q, n, profile="stage", stage=None, rate: float = 500.0):
+    """The first ``n`` samples of ``q`` (N, 6), ending at rest: when ``q`` still moves at sample
+    ``n``, it is cut earlier and brought to rest *along its path* with a jerk-limited ramp of
+    the time law (:func:`retime` with ``rest="end"``), then held, so exactly ``n`` samples."""
+    q = np.asarray(q, dtype=float)
+    n = min(int(n), q.shape[0])
+    dt = 1.0 / rate
+    p = get_profile(profile)
+    if n < 8 or np.abs(q[n - 1] - q[n - 2]).max() < 1e-9:
+        return q[:n]
+    cut = n - _ramp_samples(q[:n], dt, p, -1) // 2 - 2
+    for _ in range(8):
+        cut = max(cut, 4)
+        t = np.arange(cut) * dt
+        _, q2, _ = retime(t, q[:cut], p, stage, rest="end")
+        if q2.shape[0] <= n or cut == 4:
+            break
+        cut -= (q2.shape[0] - n) + 2
+    q2 = q2[:n]
+    return np.concatenate([q2, np.repeat(q2[-1:], n - q2.shape[0], axis=0)])
+
+
+__all__ = ["RetimeInfo", "stop_along_path", "RetimeRefused", "SPEED_KINDS", "Span", "needs", "refusals", "retime"]

@@ -4,7 +4,8 @@
   end at rest — one per repetition of the motif, or per :data:`HOLD_SEGMENT` of a hold —
   so memory stays bounded however long the cue; resuming inside one blends in from rest
   (:func:`reentry`);
-- ``teach``: record (the robot's teach mode), clean, lint strictly, save, replay
+- ``teach``: record (the robot's teach mode), clean and retime (slowed where the dancer was
+  too fast; the cue keeps its length, see :func:`replay`), lint strictly, save, replay
   (forwards, backwards, … to fill the cue); an unsafe recording is never replayed;
 - ``force_hold``, ``tug_of_war``, ``wait_for_tap``: the robot's own sections.
 
@@ -53,16 +54,23 @@ def segments(plan, rate: float = 500.0) -> np.ndarray:
     return np.unique(np.append(np.arange(0, n, step), n)) / rate
 
 
-def replay(q, seconds: float, rate: float = 500.0):
+def replay(q, seconds: float, rate: float = 500.0, profile="stage"):
     """A recording ``q`` (N, 6) rad played forwards, backwards, forwards … for ``seconds``.
 
     Returns ``(t, q)`` from t = 0 at ``rate``; turns happen on a sample, so the path is
-    continuous (the lint of the whole replay decides whether it is smooth enough).
+    continuous (the cleaned recording is at rest at both ends, where it turns). The cue
+    keeps its length — the timeline after it never shifts — so a recording that the
+    retiming made longer simply fits fewer passes; a pass still moving at the cue's end
+    is brought to rest along its path with a jerk-limited ramp
+    (:func:`breathless_kit.safety.retime.stop_along_path`).
     """
+    from ..safety.retime import stop_along_path
+
     n = int(round(seconds * rate)) + 1
     loop = np.vstack([q, q[-2:0:-1]]) if len(q) > 2 else q
     reps = int(np.ceil(n / len(loop)))
-    return np.arange(n) / rate, np.tile(loop, (reps, 1))[:n]
+    out = np.tile(loop, (reps, 1))[:n + 1]
+    return np.arange(n) / rate, stop_along_path(out, n, profile, rate=rate)
 
 
 class CuePlayer:
@@ -171,7 +179,7 @@ class CuePlayer:
     def _replay(self, plan):
         """The replay ``(t, q)`` of the saved recording (see :func:`replay`)."""
         seconds = plan.cue.material.args.get("seconds", 10.0)
-        return replay(self._recording(plan)[:, 1:], plan.body_duration - seconds, self.show.rate)
+        return replay(self._recording(plan)[:, 1:], plan.body_duration - seconds, self.show.rate, self.profile)
 
     def _replay_index(self, plan, t):
         seconds = plan.cue.material.args.get("seconds", 10.0)
@@ -179,7 +187,8 @@ class CuePlayer:
         return min(k0, len(t) - 1)
 
     def _teach(self, plan):
-        from ..safety import clean_recording, lint
+        from ..safety import clean, lint
+        from ..safety.retime import RetimeRefused
 
         cue, r = plan.cue, self.robot
         seconds = cue.material.args.get("seconds", 10.0)
@@ -187,15 +196,22 @@ class CuePlayer:
             if self.dancer is not None:
                 self.dancer.before("teach", r, seconds)
             t, q = r.teach(seconds)
-            t, q = clean_recording(t, q)
-            tr, qr = replay(q, plan.body_duration - seconds, self.show.rate)
-            report = lint(tr, qr, profile=self.profile, recording=True, source=f"teach cue {cue.index + 1}")
+            source = f"teach cue {cue.index + 1}"
+            retimed = {}
+            try:  # cleaned and retimed: a fast dancer is replayed slower where needed, not refused
+                (t, q), info = clean(t, q, rate=self.show.rate, profile=self.profile, source=source)
+                retimed = {"stretch": round(info.retime.stretch, 4),
+                           "spans": [str(s) for s in info.retime.spans[:10]]}
+                tr, qr = replay(q, plan.body_duration - seconds, self.show.rate, self.profile)
+                report = lint(tr, qr, profile=self.profile, recording=True, source=source)
+            except RetimeRefused as e:  # what slowing cannot fix (a collision, the dancer zone)
+                report = e.report
             ok = report.ok
             if not ok:  # never replay an unsafe recording: hold still instead
                 q = np.repeat(q[:1], len(q), axis=0)
             np.save(self._rec_path(plan), np.column_stack([np.arange(len(q)) / self.show.rate, q]))
             self.log.write("teach_recorded", cue=cue.index, seconds=round(len(q) / self.show.rate, 3), ok=ok,
-                           findings=[f.hint for f in report.findings[:5]])
+                           findings=[f.hint for f in report.findings[:5]], **retimed)
             with self._lock:
                 self.state.position = seconds
             self._tick()
