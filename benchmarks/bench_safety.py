@@ -90,12 +90,87 @@ def run():
           f"= {fcl_per / exact_per:.0f}× python-fcl")
     print(f"   full lint (all checks): {1e6 / rate:.2f} µs/sample = {fcl_per * rate:.0f}× python-fcl "
           f"(goal ≥ 30×)")
+    run_retime()
 
 
 def col_pairs():
     from breathless_kit.safety.collision import PAIRS
 
     return PAIRS
+
+
+# --- retiming (issue 9) ------------------------------------------------------------------------
+def fast_cycle(speed=1.3, seconds=None):
+    """The show cycle played ``speed`` times faster (a periodic cubic spline through it, so it
+    repeats seamlessly), ``seconds`` long (default one cycle): too fast in places."""
+    from scipy.interpolate import CubicSpline
+
+    cycle = show_cycle()
+    closed = np.vstack([cycle, cycle[:1]])
+    period = cycle.shape[0] / RATE
+    spline = CubicSpline(np.arange(closed.shape[0]) / RATE, closed, axis=0, bc_type="periodic")
+    n = int((seconds or period / speed) * RATE)
+    return spline((np.arange(n) * speed / RATE) % period)
+
+
+def toppra_duration(q, rate=RATE, stride=5, grid=3000):
+    """Time-optimal duration along the path ``q`` under the stage velocity and acceleration limits alone
+    (toppra, the reachability-based TOPP-RA)."""
+    import toppra as ta
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    from breathless_kit.safety import get_profile
+
+    ta.setup_logging("WARNING")
+    p = get_profile("stage")
+    way = q[::stride]
+    ss = np.linspace(0.0, 1.0, way.shape[0])
+    path = ta.SplineInterpolator(ss, way)
+    inst = algo.TOPPRA([constraint.JointVelocityConstraint(np.asarray(p.velocity)),
+                        constraint.JointAccelerationConstraint(np.asarray(p.acceleration))],
+                       path, gridpoints=np.linspace(0.0, 1.0, grid), parametrizer="ParametrizeConstAccel")
+    traj = inst.compute_trajectory()
+    return float(traj.duration) if traj is not None else float("nan")
+
+
+def run_retime():
+    from breathless_kit.safety.retime import retime
+
+    fast = fast_cycle()
+    n = int(3600 * RATE)
+    hour = fast_cycle(seconds=3600.0)
+    t = np.arange(n) / RATE
+    retime(t[:30000], hour[:30000])  # warm up
+    tracemalloc.start()
+    base = tracemalloc.get_traced_memory()[0]
+    t0 = time.perf_counter()
+    t2, q2, info = retime(t, hour)
+    wall = time.perf_counter() - t0
+    peak = (tracemalloc.get_traced_memory()[1] - base) / 1e6
+    tracemalloc.stop()
+    size = hour.nbytes / 1e6
+    print(f"   retime 1 h at 500 Hz ({n} samples, every check, show cycle ×1.3 fast): {wall:.2f} s "
+          f"= {wall / 10:.2f}× the 10 s goal ({'met' if wall < 10 else 'NOT met'}); {len(info.spans)} span(s), "
+          f"stretch ×{info.stretch:.3f}, output lint {'clean' if info.report.ok else 'NOT clean'}")
+    print(f"   peak memory {peak:.0f} MB beyond the input ({size:.0f} MB); the output alone is "
+          f"{q2.nbytes / 1e6:.0f} MB + its index map {t2.nbytes / 1e6:.0f} MB")
+    # duration against toppra's time-optimal reference (velocity + acceleration only) on the same paths
+    seg = int(20 * RATE)
+    ratios = []
+    t_top = 0.0
+    for k in range(6):
+        a = k * fast.shape[0] // 6
+        qs = fast[a:a + seg]
+        ts = np.arange(qs.shape[0]) / RATE
+        t1 = time.perf_counter()
+        opt = toppra_duration(qs)
+        t_top += time.perf_counter() - t1
+        _, q2s, inf = retime(ts, qs)
+        ratios.append(inf.duration_out / opt)
+    print(f"   retimed / toppra time-optimal duration on 6 × 20 s paths: median {np.median(ratios):.2f}, "
+          f"range {min(ratios):.2f}–{max(ratios):.2f} (toppra {t_top / 6:.2f} s per path; the retime keeps "
+          "the original timing where it is safe and keeps the jerk limit, toppra neither)")
 
 
 if __name__ == "__main__":

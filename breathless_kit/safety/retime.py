@@ -376,6 +376,14 @@ class _Law:
         return self.ramp_in // 2 + s + before
 
 
+def _extend(q_tail, k):
+    """``k`` samples continuing ``q_tail`` (m, 6) past its last row: the least-squares cubic."""
+    m = q_tail.shape[0]
+    x = np.arange(m, dtype=float) - (m - 1)
+    coef, *_ = np.linalg.lstsq(np.vander(x, 4), q_tail, rcond=None)
+    return np.vander(np.arange(1, k + 1, dtype=float), 4) @ coef
+
+
 def _sample(q, s):
     """``q`` at input positions ``s``: copies at whole positions, the cubic B-spline between."""
     from scipy.ndimage import map_coordinates, spline_filter1d
@@ -393,9 +401,10 @@ def _sample(q, s):
         lo, hi = int(np.floor(ss.min())) - P, int(np.ceil(ss.max())) + P + 1
         a, b = max(lo, 0), min(hi, n)
         slab = q[a:b]
-        # odd reflection beyond the ends: the path continues straight, no bend at an end
-        pre = 2 * q[0] - q[1:1 + (a - lo)][::-1] if a > lo else np.zeros((0, 6))
-        post = 2 * q[-1] - q[n - 1 - (hi - b):n - 1][::-1] if hi > b else np.zeros((0, 6))
+        # beyond the ends the path continues as the cubic through its last samples (velocity,
+        # acceleration and jerk carry on; a reflection would bend the spline near the end)
+        pre = _extend(q[:8][::-1], a - lo)[::-1] if a > lo else np.zeros((0, 6))
+        post = _extend(q[-8:], hi - b) if hi > b else np.zeros((0, 6))
         slab = np.concatenate([pre, slab, post])
         coef = spline_filter1d(slab, order=3, axis=0, mode="mirror")
         x = ss - lo
