@@ -20,6 +20,9 @@ def register(sub):
                    help="a motif file, a folder of motifs, a trajectory (.csv/.txt/.npy) or a cue sheet")
     p.add_argument("--profile", default="stage", help="stage (default: next to a person) or ur5e (the hardware)")
     p.add_argument("--json", action="store_true", help="print the findings as JSON")
+    p.add_argument("--fix", action="store_true",
+                   help="write the smallest change that passes (a motif: a uniform time stretch) to -o")
+    p.add_argument("-o", "--output", metavar="FIXED.yaml", help="where --fix writes the fixed motif")
     p.set_defaults(func=_cmd_lint)
 
     p = sub.add_parser("clean", help="make a teach recording replayable: drop stale repeats, smooth, ramp the ends")
@@ -94,6 +97,8 @@ def _cmd_lint(args) -> int:
     from .profiles import get_profile
 
     get_profile(args.profile)  # a wrong name is a usage error (exit 2) before any work
+    if getattr(args, "fix", False):
+        return _cmd_fix(args)
     results = [r for p in args.paths for r in lint_path(p, args.profile)]
     if args.json:
         print(json.dumps({"files": [rep.to_dict() for _, rep, _ in results]}, indent=1))
@@ -104,6 +109,31 @@ def _cmd_lint(args) -> int:
         if len(results) > 1:
             print(f"{len(results)} file(s), {bad} with findings (profile {args.profile})", file=sys.stderr)
     return 0 if all(rep.ok for _, rep, _ in results) else 1
+
+
+def _cmd_fix(args) -> int:
+    from ..motif import load_motif, save_motif
+    from .fix import fix_motif
+
+    if len(args.paths) != 1 or Path(args.paths[0]).suffix.lower() not in MOTIF_SUFFIXES:
+        raise UserError("--fix takes one motif file (.yaml); trajectories: `breathless play … --fit`, "
+                        "recordings: `breathless clean`")
+    if not args.output or Path(args.output).suffix.lower() not in MOTIF_SUFFIXES:
+        raise UserError("--fix needs -o FIXED.yaml (a .yaml file to write the fixed motif to)")
+    path = Path(args.paths[0])
+    if not path.exists():
+        raise UserError(f"{path}: no such file")
+    result = fix_motif(load_motif(path), args.profile)
+    if not result.report.ok:
+        print(result.report.summary())
+        return 1
+    save_motif(result.motif, args.output)
+    if args.json:
+        print(json.dumps({"path": str(path), "output": args.output, "stretch": result.stretch,
+                          "change": result.change}))
+    else:
+        print(f"{path}: {result.change}; wrote {args.output} (clean, profile {args.profile})")
+    return 0
 
 
 def _cmd_clean(args) -> int:
