@@ -114,6 +114,7 @@ def _cmd_lint(args) -> int:
 def _cmd_fix(args) -> int:
     from ..motif import load_motif, save_motif
     from .fix import fix_motif
+    from .retime import RetimeRefused
 
     if len(args.paths) != 1 or Path(args.paths[0]).suffix.lower() not in MOTIF_SUFFIXES:
         raise UserError("--fix takes one motif file (.yaml); trajectories: `breathless play … --fit`, "
@@ -123,7 +124,12 @@ def _cmd_fix(args) -> int:
     path = Path(args.paths[0])
     if not path.exists():
         raise UserError(f"{path}: no such file")
-    result = fix_motif(load_motif(path), args.profile)
+    try:
+        result = fix_motif(load_motif(path), args.profile)
+    except RetimeRefused as e:
+        print(e.report.summary())
+        print(f"{path}: neither slowing down nor a smaller gesture fixes this; nothing written")
+        return 1
     if not result.report.ok:
         print(result.report.summary())
         return 1
