@@ -76,3 +76,16 @@ def test_the_notebook_slider_callback_changes_its_verdict():
     m2, r2, t2 = fix_update(unsafe, {field: 0.1}, 2.0)
     assert r2.ok and "clean" in t2 and m2.duration == pytest.approx(2 * unsafe.duration)
     assert m2.joints["wrist_1"].terms[0].freq == pytest.approx(0.8)
+
+
+def test_fit_pose_writes_a_motif_that_passes(tmp_path, capsys):
+    out = tmp_path / "fast.yaml"
+    # the committed 25 fps keypoints read as 100 fps: the same dance four times faster
+    assert main(["fit-pose", "media/pose_keypoints", "--fps", "100", "-o", str(out), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["stretch"] > 1.2 and "time stretch" in info["fix"]
+    fitted = load_motif(out)
+    assert lint_motif(fitted).ok
+    assert not lint_motif(fitted.variant(speed=1.01)).ok  # 1 % less stretch would not pass
+    assert main(["fit-pose", "media/pose_keypoints", "--fps", "25", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["stretch"] == 1.0  # at the real pace it already passes

@@ -64,6 +64,7 @@ def _cmd_fit_pose(args) -> int:
     if not result.angles.hand_found:
         print("  the hand was not detected: wrist_1 and wrist_3 hold their offsets")
     print("  R² " + ", ".join(f"{j} {v:.3f}" for j, v in s["r2"].items()))
+    print(f"  safety (stage): {s['fix']}")
     for path in written:
         print(f"  wrote {path}")
     return 0

@@ -47,6 +47,10 @@ class PoseResult:
     r2: dict
     filter: str
     mapping: Mapping = field(default_factory=Mapping)
+    stretch: float = 1.0
+    """The time stretch applied so the motif passes the lint (1: none needed, or a smaller amplitude)."""
+    fix: str = "nothing to fix"
+    """What was changed so the motif passes the lint (``breathless lint --fix``'s message)."""
 
     @property
     def arm(self) -> str:
@@ -59,7 +63,8 @@ class PoseResult:
     def summary(self) -> dict:
         """What ``breathless fit-pose --json`` prints."""
         return {"arm": self.arm, "frames": int(self.keypoints.frames), "frames_filled": self.frames_filled,
-                "fps": float(self.keypoints.fps), "r2": {k: round(v, 6) for k, v in self.r2.items()}}
+                "fps": float(self.keypoints.fps), "r2": {k: round(v, 6) for k, v in self.r2.items()},
+                "stretch": round(self.stretch, 6), "fix": self.fix}
 
     def save_angles(self, path) -> Path:
         """``A.csv``: ``t,H1,H2,H3,H4`` per frame, raw angles (rad) after gap filling."""
@@ -139,6 +144,23 @@ def fit_pose(source=None, *, video=None, fps: float | None = None, threshold: fl
                    f"at {kp.fps:g} fps, {how})")
     motif, _ = fit_motif(t_frames, q_frames, mapping, name=name, description=description, max_terms=max_terms)
     motif = dataclasses.replace(motif, duration=float(t[-1]))  # the 500 Hz track's end
+    r2 = motif_r2(motif, t, q)  # the fit's quality, before any fix
+    fixed, stretch, fix = passing_motif(motif)
     return PoseResult(keypoints=kp, angles=angles, t_frames=t_frames, raw=angles.H, smooth=smooth,
-                      filtered=filtered, q_frames=q_frames, t=t, q=q, motif=motif,
-                      r2=motif_r2(motif, t, q), filter=how, mapping=mapping)
+                      filtered=filtered, q_frames=q_frames, t=t, q=q, motif=fixed,
+                      r2=r2, filter=how, mapping=mapping, stretch=stretch, fix=fix)
+
+
+def passing_motif(motif, profile="stage"):
+    """``(motif, stretch, what)``: the fitted motif made to pass the lint by the smallest change
+    (:func:`breathless_kit.safety.fix.fix_motif`: a time stretch or a smaller term). What no
+    such change fixes is left as fitted and said (``breathless lint`` then names the fix)."""
+    from ..safety.fix import fix_motif
+    from ..safety.retime import RetimeRefused
+
+    try:
+        result = fix_motif(motif, profile)
+    except RetimeRefused as e:
+        kinds = ", ".join(sorted(e.report.kinds()))
+        return motif, 1.0, f"not fixed: {kinds} (a change of pose, not of speed; see `breathless lint`)"
+    return result.motif, result.stretch, result.change
