@@ -1,4 +1,8 @@
-"""Hints: each finding says what to change, naming the motif term when there is one."""
+"""Hints: each finding says what to change, naming the motif term when there is one.
+
+Speed findings also name the tool that makes the change: ``breathless lint MOTIF --fix``
+for a motif, ``breathless play … --fit`` for a trajectory file, ``breathless clean`` for a
+recording (each slows down only where needed; :mod:`.retime`, :mod:`.fix`)."""
 from __future__ import annotations
 
 import numpy as np
@@ -36,7 +40,7 @@ def _motif_joint_fix(motif, joint, order, f) -> str:
         return f"move {where} inward"
     if k is None:
         return f"joints.{joint} has no terms here; check the transition into this motif"
-    return f"lower amp or freq of joints.{joint}.terms[{k}]"
+    return f"lower amp or freq of joints.{joint}.terms[{k}] (`breathless lint --fix` finds the smallest change)"
 
 
 def _distance(f, q, stage, profile) -> float:
@@ -120,9 +124,10 @@ def hint_for(f, profile, stage, motif=None, recording=False, detail=None) -> str
         if order == 0:
             return f"{what}: keep the joint within ±{f.limit:.2f} rad"
         if recording:
-            return f"{what}: run `breathless clean` on the recording, or replay it slower"
+            return f"{what}: run `breathless clean` on the recording (it slows it down where needed)"
         factor = (f.value / f.limit) ** (1.0 / order)
-        return f"{what}: slow the trajectory down (stretch time by ×{factor:.2f})"
+        return (f"{what}: slow the trajectory down (stretch time by ×{factor:.2f} there; "
+                "`breathless play … --fit` retimes only where needed)")
     if k == "tcp_speed":
         near = bool(detail) and detail[0] == "near_dancer"
         where = " near the dancer zone" if near else ""
@@ -133,9 +138,11 @@ def hint_for(f, profile, stage, motif=None, recording=False, detail=None) -> str
             term = tcp_term(motif, f, stage)
             if term is not None:
                 j, k = term
-                return f"{what}: lower amp or freq of joints.{j}.terms[{k}] (it moves the tool most there)"
+                return (f"{what}: lower amp or freq of joints.{j}.terms[{k}] (it moves the tool most there; "
+                        "`breathless lint --fix` finds the smallest change)")
             return f"{what}: lower the amps or freqs of the joints that move the tool most (shoulder_lift, elbow)"
-        return f"{what}: slow the trajectory down (stretch time by ×{f.value / f.limit:.2f})"
+        return (f"{what}: slow the trajectory down (stretch time by ×{f.value / f.limit:.2f} there; "
+                "`breathless play … --fit` retimes only where needed)")
     if k == "self_collision":
         a, b = f.links
         lo, hi = sorted((_LINK_FRAME[a], _LINK_FRAME[b]))
