@@ -113,9 +113,10 @@ def fast_cycle(speed=1.3, seconds=None):
     return spline((np.arange(n) * speed / RATE) % period)
 
 
-def toppra_duration(q, rate=RATE, stride=5, grid=3000):
+def toppra_duration(q, rate=RATE, stride=5, grid=3000, v_ends=0.0):
     """Time-optimal duration along the path ``q`` under the stage velocity and acceleration limits alone
-    (toppra, the reachability-based TOPP-RA)."""
+    (toppra, the reachability-based TOPP-RA), from and to a path speed of ``v_ends`` (in units of
+    the whole path per second; 0 = from rest to rest)."""
     import toppra as ta
     import toppra.algorithm as algo
     import toppra.constraint as constraint
@@ -130,7 +131,7 @@ def toppra_duration(q, rate=RATE, stride=5, grid=3000):
     inst = algo.TOPPRA([constraint.JointVelocityConstraint(np.asarray(p.velocity)),
                         constraint.JointAccelerationConstraint(np.asarray(p.acceleration))],
                        path, gridpoints=np.linspace(0.0, 1.0, grid), parametrizer="ParametrizeConstAccel")
-    traj = inst.compute_trajectory()
+    traj = inst.compute_trajectory(sd_start=v_ends, sd_end=v_ends)
     return float(traj.duration) if traj is not None else float("nan")
 
 
@@ -156,6 +157,18 @@ def run_retime():
     print(f"   peak memory {peak:.0f} MB beyond the input ({size:.0f} MB); the output alone is "
           f"{q2.nbytes / 1e6:.0f} MB + its index map {t2.nbytes / 1e6:.0f} MB")
     # duration against toppra's time-optimal reference (velocity + acceleration only) on the same paths
+    # inside the slowed spans alone: the retimed span against toppra on the same stretch of path
+    inside = []
+    for sp in info.spans[:: max(1, len(info.spans) // 8)][:8]:
+        a, b = int(round(sp.t_in_start * RATE)), int(round(sp.t_in_end * RATE)) + 1
+        if b - a < 50:
+            continue
+        v = 1.0 / (sp.factor * (sp.t_in_end - sp.t_in_start))  # the retimed path speed at the span's edges
+        inside.append((sp.t_out_end - sp.t_out_start)
+                      / toppra_duration(hour[a:b], stride=1, grid=max(200, b - a), v_ends=v))
+    print(f"   inside {len(inside)} slowed spans of the hour: retimed / toppra time-optimal median "
+          f"{np.median(inside):.2f}, range {min(inside):.2f}–{max(inside):.2f} (same speed at the span's edges; "
+          "the price of the jerk limit and of one constant factor per span)")
     seg = int(20 * RATE)
     ratios = []
     t_top = 0.0

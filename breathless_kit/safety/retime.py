@@ -11,12 +11,13 @@ is produced.
 Method (and why)
 ----------------
 The output is ``q2(τ) = Q(s(τ))``: ``Q`` the input path (input time ``s``), ``s(τ)`` a
-smooth, monotone time law. Written in the input time, ``dτ/ds = k(s) ≥ 1`` is the local
-stretch; ``k = 1`` everywhere except in *dips*: around each span where a check fails,
-``k`` rises to a constant ``K`` over a blend, holds ``K`` over the span and falls back
-to 1. Blends are quintic smoothsteps (``k``, ``k'``, ``k''`` continuous), so the time
-law is C³ and the warp adds no jerk steps; each blend lasts at most ``max_blend``
-(0.5 s) of output time. Outside a dip plus its blends the output *is* the input shifted
+smooth, monotone time law with rate ``r = ds/dτ ≤ 1``. ``r = 1`` everywhere except in
+*dips*: around each span where a check fails, ``r`` falls to ``1/K`` over a blend, holds
+``1/K`` (a constant local stretch ``K``) over the span and rises back to 1. Blends are
+quintic smoothsteps in *output* time (``r``, ``r'``, ``r''`` continuous), so the time law
+is C³, the warp adds no jerk steps, and its own contribution to the jerk
+(``Q'·r''`` ≤ ``Q'·5.8·(1 - 1/K)/T²``) stays bounded for any ``K``; each blend lasts at most
+``max_blend`` (0.5 s) of output time. The law is in closed form both ways. Outside a dip plus its blends the output *is* the input shifted
 by a whole number of samples: ``K`` is rounded up so that each dip adds an integer
 number of sample periods, and those samples are copied, not interpolated — the
 dancer's rhythm survives exactly. Inside, poses come from the cubic B-spline through
@@ -225,8 +226,11 @@ def _i5(x):
 
 @dataclass
 class _Dip:
-    """Input samples ``a ≤ i0 ≤ i1 ≤ b``: blend up over [a, i0], ``K`` over [i0, i1], down over [i1, b].
-    ``m`` whole samples are added; ``out_a`` is the output position of input sample ``a``."""
+    """Input samples ``a ≤ i0 ≤ i1 ≤ b``: the rate ``ds/dτ`` falls from 1 to ``1/K`` over the
+    output blend ``Tl``, holds ``1/K`` over [i0, i1] (``C = K·(i1 - i0)`` output samples) and
+    rises back over ``Tr``. The smoothstep acts in *output* time, so the time law's
+    derivatives are bounded by the blend's length whatever ``K`` is. ``m`` whole samples are
+    added; ``out_a`` is the output position of input sample ``a``."""
 
     a: int
     i0: int
@@ -238,40 +242,50 @@ class _Dip:
     out_a: int = 0
 
     @property
+    def Tl(self) -> float:
+        return 2.0 * (self.i0 - self.a) / (1.0 + 1.0 / self.K)
+
+    @property
+    def Tr(self) -> float:
+        return 2.0 * (self.b - self.i1) / (1.0 + 1.0 / self.K)
+
+    @property
+    def C(self) -> float:
+        return self.K * (self.i1 - self.i0)
+
+    @property
     def out_b(self) -> int:
         return self.out_a + (self.b - self.a) + self.m
 
-    def tau(self, s):
-        """Output position minus ``out_a`` for input positions ``s`` in [a, b]; and dτ/ds."""
-        x = s - self.a
-        nl, L, nr = self.i0 - self.a, self.i1 - self.i0, self.b - self.i1
-        w_int = np.zeros_like(x)
-        w = np.zeros_like(x)
-        if nl > 0:
-            sel = x < nl
-            w_int = np.where(sel, nl * _i5(x / nl), w_int)
-            w = np.where(sel, _s5(x / nl), w)
-        core = (x >= nl) & (x <= nl + L)
-        w_int = np.where(core, 0.5 * nl + (x - nl), w_int)
-        w = np.where(core, 1.0, w)
-        if nr > 0:
-            sel = x > nl + L
-            y = (x - nl - L) / nr
-            w_int = np.where(sel, 0.5 * nl + L + nr * (0.5 - _i5(1.0 - y)), w_int)
-            w = np.where(sel, _s5(1.0 - y), w)
-        return x + (self.K - 1.0) * w_int, 1.0 + (self.K - 1.0) * w
-
     def inverse(self, u):
-        """Input positions for output positions ``u`` (relative to ``out_a``), by Newton steps."""
-        span_out = (self.b - self.a) + self.m
-        s = self.a + u * ((self.b - self.a) / span_out)
-        for _ in range(40):
-            tau, k = self.tau(s)
-            err = tau - u
-            s = np.clip(s - err / k, self.a, self.b)
-            if np.abs(err).max(initial=0.0) < 1e-10:
-                break
-        return s
+        """Input positions for output positions ``u`` (relative to ``out_a``), in closed form."""
+        u = np.asarray(u, dtype=float)
+        K, Tl, C, Tr = self.K, self.Tl, self.C, self.Tr
+        drop = 1.0 - 1.0 / K
+        s = self.i0 + (u - Tl) / K  # the core
+        if Tl > 0:
+            s = np.where(u < Tl, self.a + u - drop * Tl * _i5(u / Tl), s)
+        if Tr > 0:
+            v = u - Tl - C
+            s = np.where(v > 0, self.i1 + v / K + drop * Tr * _i5(v / Tr), s)
+        return np.clip(s, self.a, self.b)
+
+    def stretch(self, u):
+        """dτ/ds (= 1 / rate) at output positions ``u`` (relative to ``out_a``)."""
+        u = np.asarray(u, dtype=float)
+        K, Tl, C, Tr = self.K, self.Tl, self.C, self.Tr
+        drop = 1.0 - 1.0 / K
+        r = np.full(u.shape, 1.0 / K)
+        if Tl > 0:
+            r = np.where(u < Tl, 1.0 - drop * _s5(u / Tl), r)
+        if Tr > 0:
+            v = u - Tl - C
+            r = np.where(v > 0, 1.0 / K + drop * _s5(v / Tr), r)
+        return 1.0 / r
+
+
+def _output_length(nl, L, nr, K):
+    return (nl + nr) * 2.0 * K / (K + 1.0) + L * K
 
 
 def _dips(need, code, n, dt, max_blend):
@@ -296,17 +310,27 @@ def _dips(need, code, n, dt, max_blend):
         seg = need[i0:i1 + 1]
         top = int(np.argmax(seg))
         K0 = float(seg[top])
-        cap = int(np.floor(max_blend / dt * 2.0 / (1.0 + K0 * 1.02)))
+        cap = int(np.floor(max_blend / dt * (1.0 + 1.0 / (1.05 * K0)) / 2.0))  # input samples of a blend
         left_room = i0 - (runs[r - 1][1] if r else 0)
         right_room = (runs[r + 1][0] if r + 1 < len(runs) else n - 1) - i1
         nl = min(cap, left_room // 2 if r else left_room)
         nr = min(cap, right_room // 2 if r + 1 < len(runs) else right_room)
-        eff = (i1 - i0) + 0.5 * (nl + nr)
-        if eff <= 0:
-            eff, i1 = 1.0, i0 + 1
-        m = int(np.ceil((K0 - 1.0) * eff - 1e-9))
-        m = max(m, 1)
-        dips.append(_Dip(a=i0 - nl, i0=i0, i1=i1, b=i1 + nr, K=1.0 + m / eff, m=m, code=int(code[i0 + top])))
+        if i1 <= i0:
+            i1 = i0 + 1
+        L = i1 - i0
+        target = int(np.ceil(_output_length(nl, L, nr, K0) - 1e-9))
+        target = max(target, (nl + L + nr) + 1)
+        lo, hi = 1.0, max(K0, 1.0) * 2.0 + 1.0
+        while _output_length(nl, L, nr, hi) < target:
+            hi *= 2.0
+        for _ in range(100):  # K with a whole number of output samples (monotone in K)
+            mid = 0.5 * (lo + hi)
+            if _output_length(nl, L, nr, mid) < target:
+                lo = mid
+            else:
+                hi = mid
+        dips.append(_Dip(a=i0 - nl, i0=i0, i1=i1, b=i1 + nr, K=hi, m=target - (nl + L + nr),
+                         code=int(code[i0 + top])))
     off = 0
     for d in dips:
         d.out_a = d.a + off
@@ -356,24 +380,20 @@ class _Law:
             u = np.where(sel, (e - self.ramp_in // 2) + T * (0.5 - _i5(1.0 - (j - e) / T)), u)
         return self._undip(u)
 
-    def stretch_at(self, s):
-        """dτ/ds of the dips at input positions ``s``."""
-        k = np.ones_like(s)
+    def stretch_at_output(self, j):
+        """dτ/ds of the dips at output samples ``j`` (outside the rest ramps)."""
+        u = np.asarray(j, dtype=float) - self.ramp_in // 2
+        k = np.ones_like(u)
         for d in self.dips:
-            sel = (s > d.a) & (s < d.b)
+            sel = (u > d.out_a) & (u < d.out_b)
             if sel.any():
-                k[sel] = d.tau(s[sel])[1]
+                k[sel] = d.stretch(u[sel] - d.out_a)
         return k
 
-    def output_position(self, s):
-        """The output position of input position ``s`` (outside the ramps)."""
-        for d in self.dips:
-            if s < d.a:
-                break
-            if s <= d.b:
-                return self.ramp_in // 2 + d.out_a + float(d.tau(np.array([float(s)]))[0][0])
-        before = sum(d.m for d in self.dips if d.b <= s)
-        return self.ramp_in // 2 + s + before
+    def span_output(self, d):
+        """Output positions where dip ``d``'s constant stretch starts and ends."""
+        start = self.ramp_in // 2 + d.out_a + d.Tl
+        return start, start + d.C
 
 
 def _extend(q_tail, k):
@@ -414,12 +434,15 @@ def _sample(q, s):
 
 
 def _build(q, law):
+    """The output: its input positions (M,) and poses (M, 6), block by block (bounded temporaries)."""
     M = law.last + 1
     s_all = np.empty(M)
+    q2 = np.empty((M, 6))
     for j0 in range(0, M, BLOCK):
         j1 = min(j0 + BLOCK, M)
         s_all[j0:j1] = law.input_positions(j0, j1)
-    return s_all, _sample(q, s_all)
+        q2[j0:j1] = _sample(q, s_all[j0:j1])
+    return s_all, q2
 
 
 def _ramp_samples(q, dt, profile, end):
@@ -496,10 +519,12 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
     ramp_out = _ramp_samples(q, dt, p, -1) if rest in (True, "both", "end") else 0
     lims_check = CHECK
     rounds = 0
+    s_all = q2 = None
     while True:
         rounds += 1
         dips = _dips(need, code, n, dt, max_blend)
         law = _Law(n, dips, ramp_in, ramp_out)
+        s_all = q2 = None  # free the last round's output before building the next
         s_all, q2 = _build(q, law)
         # check where the law is not a plain shift (dips and ramps, plus the stencil)
         regions = [(law.ramp_in // 2 + d.out_a - 4, law.ramp_in // 2 + d.out_b + 5) for d in dips]
@@ -523,7 +548,7 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
             mid = (j > ramp_in + 3) & (j < law.last - ramp_out - 3)
             if mid.any():
                 s = s_all[j[mid]]
-                kcur = law.stretch_at(s)
+                kcur = law.stretch_at_output(j[mid])
                 want = kcur * nd[badj[mid]] * 1.01
                 i = np.clip(np.rint(s).astype(np.int64), 0, n - 1)
                 for w in range(-PAD, PAD + 1):
@@ -543,8 +568,8 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
     spans = []
     for d in dips:
         t_in0, t_in1 = t[0] + d.i0 * dt, t[0] + d.i1 * dt
-        o0 = t[0] + law.output_position(float(d.i0)) * dt
-        o1 = t[0] + law.output_position(float(d.i1)) * dt
+        p0, p1 = law.span_output(d)
+        o0, o1 = t[0] + p0 * dt, t[0] + p1 * dt
         spans.append(Span(t_in_start=float(t_in0), t_in_end=float(t_in1), t_out_start=float(o0),
                           t_out_end=float(o1), factor=float(d.K), limit=_LIMITS[d.code],
                           blend_in=float(o0 - (t[0] + (law.ramp_in // 2 + d.out_a) * dt)),
