@@ -100,3 +100,19 @@ def test_uneven_input_is_sent_to_clean():
     t[100:] += 0.0007
     with pytest.raises(TrajectoryError, match="breathless clean"):
         retime(t, q)
+
+
+def test_a_kinked_join_slows_hard_there_and_nowhere_else():
+    # two takes joined with a small kink: wrist_3's velocity jumps by 0.05 rad/s in one sample
+    # (an acceleration spike of 25 rad/s², a jerk of ~10⁴ rad/s³): only a large local factor fixes it
+    t = np.arange(0, 16, DT)
+    q = np.tile(HOME, (t.size, 1))
+    q[:, 5] += 0.3 * np.sin(0.8 * t) + 0.05 * np.maximum(t - 8.0, 0.0)
+    t2, q2, info = retime(t, q)
+    assert lint(t2, q2).ok
+    assert len(info.spans) == 1
+    s = info.spans[0]
+    assert s.factor > 4 and s.t_in_start < 8.0 < s.t_in_end and s.t_in_end - s.t_in_start < 1.0
+    assert s.blend_in <= 0.5 + 1e-9 and s.blend_out <= 0.5 + 1e-9
+    for a, b, m in kept_regions(info, t2.size):
+        np.testing.assert_array_equal(q2[a:b], q[a - m:b - m])
