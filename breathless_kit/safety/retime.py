@@ -515,6 +515,8 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
     need, code = needs(q, dt, p, st)
     if rest not in (False, True, "start", "end", "both"):
         raise ValueError(f"rest must be False, True, 'start', 'end' or 'both', got {rest!r}")
+    if not 10 * dt <= max_blend <= 5.0:
+        raise ValueError(f"max_blend must be between {10 * dt:g} and 5 s, got {max_blend!r}")
     ramp_in = _ramp_samples(q, dt, p, 0) if rest in (True, "both", "start") else 0
     ramp_out = _ramp_samples(q, dt, p, -1) if rest in (True, "both", "end") else 0
     lims_check = CHECK
@@ -541,11 +543,11 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
                 continue
             fixes = True
             j = badj + lo
-            if ramp_in and (j <= ramp_in + 3).any():
-                ramp_in = 2 * int(np.ceil(ramp_in * 1.25 / 2))
-            if ramp_out and (j >= law.last - ramp_out - 3).any():
-                ramp_out = 2 * int(np.ceil(ramp_out * 1.25 / 2))
-            mid = (j > ramp_in + 3) & (j < law.last - ramp_out - 3)
+            if law.ramp_in and (j <= law.ramp_in + 3).any():  # a rest ramp too short: lengthen it
+                ramp_in = max(ramp_in, 2 * int(np.ceil(law.ramp_in * 1.25 / 2)))
+            if law.ramp_out and (j >= law.last - law.ramp_out - 3).any():
+                ramp_out = max(ramp_out, 2 * int(np.ceil(law.ramp_out * 1.25 / 2)))
+            mid = (j > law.ramp_in + 3) & (j < law.last - law.ramp_out - 3)
             if mid.any():
                 s = s_all[j[mid]]
                 kcur = law.stretch_at_output(j[mid])
