@@ -116,12 +116,12 @@ def servo_targets(seconds=8.0):
 
 
 def gappy(seed=4):
-    """500 Hz stamps with jitter, two dropouts (0.3 s, 0.12 s), too fast in the middle."""
+    """500 Hz controller stamps (from 3000 s) with jitter, two dropouts (0.3 s, 0.12 s), too fast in the middle."""
     rng = np.random.default_rng(seed)
     t, q = exceeding("velocity", 0.3, seconds=10.0)
     t = t + rng.uniform(-3e-4, 3e-4, t.size)
     keep = ~(((t > 3.0) & (t < 3.3)) | ((t > 7.0) & (t < 7.12)))
-    return t[keep], q[keep]
+    return t[keep] + 3000.0, q[keep]
 
 
 CASES = {
@@ -156,8 +156,8 @@ def test_every_input_becomes_playable(case, tmp_path, capsys):
     r = info.retime
     cuts = [(s.t_out_start - s.blend_in, s.t_out_end + s.blend_out, s.offset_before, s.offset_after)
             for s in r.spans]
-    first = cuts[0][2] if cuts else r.ramp_in / 2
-    last = cuts[-1][3] if cuts else r.ramp_in / 2
+    first = cuts[0][2] if cuts else r.ramp_in / 2 - tk[0]  # output time − recording time
+    last = cuts[-1][3] if cuts else r.ramp_in / 2 - tk[0]
     bounds = [(r.ramp_in, cuts[0][0] if cuts else t2[-1] - r.ramp_out, first)]
     bounds += [(a[1], b[0], a[3]) for a, b in zip(cuts, cuts[1:])]
     if cuts:
@@ -165,7 +165,7 @@ def test_every_input_becomes_playable(case, tmp_path, capsys):
     kept = 0
     for lo, hi, off in bounds:
         sel = (t2 > lo + 1e-6) & (t2 < hi - 1e-6)
-        rec_at = np.column_stack([np.interp(t2[sel] - off + tk[0], tk, qk[:, j]) for j in range(6)])
+        rec_at = np.column_stack([np.interp(t2[sel] - off, tk, qk[:, j]) for j in range(6)])
         assert np.abs(q2[sel] - rec_at).max(initial=0.0) <= 0.02
         kept += sel.sum()
     if case.startswith("stairs") or "gaps" in case:

@@ -25,6 +25,7 @@ slowing cannot fix raise :class:`~breathless_kit.safety.retime.RetimeRefused`.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,10 +52,15 @@ class CleanInfo:
     ramp_in: float
     ramp_out: float
     retime: object = None
+    """The :class:`~breathless_kit.safety.retime.RetimeInfo`: input times on the recording's clock,
+    output times on the cleaned file's (from 0)."""
+    timing_deviation: float = 0.0
+    """The largest distance (rad) from the recorded pose at the same instant, before retiming."""
 
     def lines(self) -> list[str]:
         head = (f"{self.samples_in} samples, {self.readings} distinct readings; smoothed "
-                f"(σ {self.sigma * 1000:.0f} ms, within {self.deviation:.4f} rad of the recorded path)")
+                f"(σ {self.sigma * 1000:.0f} ms, within {self.deviation:.4f} rad of the recorded path, "
+                f"{self.timing_deviation:.4f} rad of the pose at the same instant)")
         return [head] + (self.retime.lines() if self.retime is not None else [])
 
 
@@ -114,7 +120,8 @@ def _uniform(tk, qk, rate):
 
 
 def smooth_path(t, q, max_deviation: float = 0.02, rate: float = 500.0):
-    """Steps 1–3: ``(tu, qs, sigma, deviation, readings)`` — uniform, smoothed, on the recorded path."""
+    """Steps 1–3: ``(tu, qs, sigma, deviation, timing_deviation, readings)`` — uniform, smoothed,
+    on the recorded path (geometric deviation) and on time (the same-instant deviation)."""
     if not 0 < max_deviation <= 0.02:
         raise ValueError("max_deviation must be in (0, 0.02] rad")
     tk, qk = distinct_readings(t, q)
@@ -128,9 +135,10 @@ def smooth_path(t, q, max_deviation: float = 0.02, rate: float = 500.0):
     for sigma in SIGMAS:
         qs = _smooth(qu, sigma * rate)
         diff = qs - qu
-        if np.sqrt(np.einsum("ij,ij->i", diff, diff).max()) <= 0.9 * max_deviation:
-            return tu, qs, sigma, path_deviation(tu, qs, tk, qk), tk.size
-    return tu, qu, 0.0, path_deviation(tu, qu, tk, qk), tk.size  # on the polyline itself
+        aligned = float(np.sqrt(np.einsum("ij,ij->i", diff, diff).max()))
+        if aligned <= 0.9 * max_deviation:
+            return tu, qs, sigma, path_deviation(tu, qs, tk, qk), aligned, tk.size
+    return tu, qu, 0.0, path_deviation(tu, qu, tk, qk), 0.0, tk.size  # on the polyline itself
 
 
 def clean(t, q, max_deviation: float = 0.02, rate: float = 500.0, profile="stage", stage=None, source=None):
@@ -143,11 +151,15 @@ def clean(t, q, max_deviation: float = 0.02, rate: float = 500.0, profile="stage
 
     p = get_profile(profile)
     t_in = np.asarray(t, dtype=float).reshape(-1)
-    tu, qs, sigma, dev, readings = smooth_path(t, q, max_deviation, rate)
-    t2, q2, rinfo = retime(tu - tu[0], qs, p, stage, rest=True, source=source)
+    tu, qs, sigma, dev, aligned, readings = smooth_path(t, q, max_deviation, rate)
+    t2, q2, rinfo = retime(tu, qs, p, stage, rest=True, source=source)
+    t0 = float(t2[0])  # the output starts at 0; spans keep the recording's clock for their input times
+    rinfo.spans = [dataclasses.replace(s, t_out_start=s.t_out_start - t0, t_out_end=s.t_out_end - t0,
+                                       offset_before=s.offset_before - t0, offset_after=s.offset_after - t0)
+                   for s in rinfo.spans]
     info = CleanInfo(readings=int(readings), samples_in=int(t_in.size), sigma=sigma, deviation=dev,
-                     ramp_in=rinfo.ramp_in, ramp_out=rinfo.ramp_out, retime=rinfo)
-    return (t2, q2), info
+                     ramp_in=rinfo.ramp_in, ramp_out=rinfo.ramp_out, retime=rinfo, timing_deviation=aligned)
+    return (t2 - t0, q2), info
 
 
 def clean_recording(t, q, max_deviation: float = 0.02, rate: float = 500.0, profile="stage", stage=None):
