@@ -1,4 +1,5 @@
-"""``breathless lint PATH... [--profile stage|ur5e] [--json]`` and ``breathless clean RECORDING -o OUT.csv``.
+"""``breathless lint PATH... [--profile stage|ur5e] [--json]``, ``breathless lint MOTIF --fix -o FIXED.yaml``
+and ``breathless clean RECORDING -o OUT.csv``.
 
 Exit status: 0 clean, 1 findings, 2 unusable input (one line naming the file and the fix).
 """
@@ -127,16 +128,19 @@ def _cmd_fix(args) -> int:
     try:
         result = fix_motif(load_motif(path), args.profile)
     except RetimeRefused as e:
-        print(e.report.summary())
-        print(f"{path}: neither slowing down nor a smaller gesture fixes this; nothing written")
+        if args.json:
+            print(json.dumps({**e.report.to_dict(), "output": None, "stretch": None, "change": None}))
+        else:
+            print(e.report.summary())
+            print(f"{path}: neither slowing down nor a smaller gesture fixes this; nothing written")
         return 1
     if not result.report.ok:
         print(result.report.summary())
         return 1
     save_motif(result.motif, args.output)
     if args.json:
-        print(json.dumps({"path": str(path), "output": args.output, "stretch": result.stretch,
-                          "change": result.change}))
+        print(json.dumps({**result.report.to_dict(), "path": str(path), "output": args.output,
+                          "stretch": result.stretch, "change": result.change}))
     else:
         print(f"{path}: {result.change}; wrote {args.output} (clean, profile {args.profile})")
     return 0
