@@ -17,17 +17,20 @@ smooth, monotone time law with rate ``r = ds/dτ ≤ 1``. ``r = 1`` everywhere e
 quintic smoothsteps in *output* time (``r``, ``r'``, ``r''`` continuous), so the time law
 is C³, the warp adds no jerk steps, and its own contribution to the jerk
 (``Q'·r''`` ≤ ``Q'·5.8·(1 - 1/K)/T²``) stays bounded for any ``K``; each blend lasts at most
-``max_blend`` (0.5 s) of output time. The law is in closed form both ways. Outside a dip plus its blends the output *is* the input shifted
-by a whole number of samples: ``K`` is rounded up so that each dip adds an integer
-number of sample periods, and those samples are copied, not interpolated — the
-dancer's rhythm survives exactly. Inside, poses come from the cubic B-spline through
+``max_blend`` (0.5 s) of output time; the law is in closed form both ways. Outside a dip
+plus its blends the output *is* the input shifted by a whole number of samples: ``K`` is
+rounded up so that each dip adds an integer number of sample periods, and those samples
+are copied, not interpolated — the dancer's rhythm survives exactly. Inside, poses come from the cubic B-spline through
 the input samples (C², so finite-difference jerk of the output stays the path's own).
 
 ``K`` starts from the lint's own scaling (velocity ∝ 1/K, acceleration ∝ 1/K², jerk
 ∝ 1/K³, TCP speed ∝ 1/K) with a planning margin; the result is then checked with the
-same finite differences the lint uses, and wherever a sample still fails (a blend that
-adds ``Q'·k''`` jerk, say) the need there is raised and the dips rebuilt — spans grow
-outward until the blends sit where the motion is slow enough. A final full lint of the
+same finite differences the lint uses (against the limits × 0.995, room for a file's
+rounding), and wherever a sample still fails (a blend that adds ``Q'·r''`` jerk, say) the
+need there is raised to the local stretch times the excess and the dips rebuilt — spans
+grow outward until the blends sit where the motion is slow enough. One constant factor per
+span is a choice: each span reads as "this passage ×1.09", and the benchmark shows its
+cost against the time-optimal law inside the spans (about 1.1×). A final full lint of the
 output is part of the result (``info.report``).
 
 Why not toppra alone: toppra (time-optimal path parameterisation by reachability) is
@@ -37,15 +40,17 @@ part of the path (the rhythm of the parts that were already safe is lost) and it
 output must be re-sampled anyway. Here the fastest time is a *reference*:
 ``benchmarks/bench_safety.py`` compares the retimed duration with toppra's time-optimal
 duration under velocity and acceleration limits alone on the same paths and reports
-the ratio (it is above 1 by construction: the jerk limit and the kept rhythm cost time).
+the ratios: inside the slowed spans (the same path speed at their edges) and over whole
+passages (far above 1 there, since toppra also speeds up everything that was safe).
+toppra 0.6 installs from PyPI on Python 3.11 with numpy 2 (``environment.txt``).
 
 ``rest=True`` (what :func:`breathless_kit.safety.clean` asks for) also brings both ends
 to rest along the path: the time law's rate rises from 0 with a quintic smoothstep over
 a ramp sized from the end speed and is checked like the rest, so a recording cut
 mid-motion starts and ends still without leaving its recorded path.
 
-Memory is bounded by chunks: the input, the output and an index map of the output
-(8 bytes per sample) plus 64 k-sample working blocks.
+Memory: the input, the output and an index map of the output (8 bytes per sample) plus
+64 k-sample working blocks (an hour at 500 Hz: about 45 MB beyond the output itself).
 """
 from __future__ import annotations
 
