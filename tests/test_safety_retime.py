@@ -116,3 +116,28 @@ def test_a_kinked_join_slows_hard_there_and_nowhere_else():
     assert s.blend_in <= 0.5 + 1e-9 and s.blend_out <= 0.5 + 1e-9
     for a, b, m in kept_regions(info, t2.size):
         np.testing.assert_array_equal(q2[a:b], q[a - m:b - m])
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5, 6])  # (seed 0 happens to stay within the limits)
+def test_random_dances_are_made_safe_and_keep_their_timing(seed):
+    # random sums of sinusoids on all six joints, with a random fast passage: whatever fails is speed
+    rng = np.random.default_rng(seed)
+    t = np.arange(0, 10, DT)
+    q = np.tile(HOME, (t.size, 1))
+    centre, width = rng.uniform(3, 7), rng.uniform(0.4, 1.5)
+    burst = 1 + rng.uniform(0.5, 2.0) * np.exp(-((t - centre) / width) ** 2)
+    phase = np.cumsum(burst) * DT
+    for j in range(6):
+        for _ in range(2):
+            amp = rng.uniform(0.04, 0.16) * (2 if j >= 3 else 1)
+            q[:, j] += amp * np.sin(rng.uniform(1, 4) * phase + rng.uniform(0, 2 * np.pi))
+    before = lint(t, q)
+    if before.kinds() - {"velocity", "acceleration", "jerk", "tcp_speed"}:
+        pytest.skip(f"seed {seed} makes a pose problem, not a speed one")
+    t2, q2, info = retime(t, q)
+    assert lint(t2, q2).ok
+    dist, step = path_distance(q2, q)
+    assert dist <= 1e-5 + step
+    for a, b, m in kept_regions(info, t2.size):
+        np.testing.assert_array_equal(q2[a:b], q[a - m:b - m])
+    assert not before.ok and info.spans  # every seed here is too fast somewhere
