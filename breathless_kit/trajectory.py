@@ -206,9 +206,9 @@ def save_trajectory(path, t, q) -> Path:
             if suffix == ".npy":
                 np.save(f, data)
             elif suffix == ".csv":
-                np.savetxt(f, data, delimiter=",", header=CSV_HEADER, comments="", fmt="%.9g")
+                np.savetxt(f, data, delimiter=",", header=CSV_HEADER, comments="", fmt="%.12g")
             else:
-                np.savetxt(f, data, fmt="%.9g")
+                np.savetxt(f, data, fmt="%.12g")
     return path
 
 
@@ -239,7 +239,7 @@ def save_trajectory_chunks(path, chunks, total: int | None = None) -> int:
                 if suffix == ".csv":
                     f.write(CSV_HEADER + "\n")
                 for t, q in chunks:
-                    np.savetxt(f, np.column_stack([t, q]), delimiter="," if suffix == ".csv" else " ", fmt="%.9g")
+                    np.savetxt(f, np.column_stack([t, q]), delimiter="," if suffix == ".csv" else " ", fmt="%.12g")
                     n += len(t)
     return n
 

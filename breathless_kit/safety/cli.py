@@ -1,4 +1,5 @@
-"""``breathless lint PATH... [--profile stage|ur5e] [--json]`` and ``breathless clean RECORDING -o OUT.csv``.
+"""``breathless lint PATH... [--profile stage|ur5e] [--json]``, ``breathless lint MOTIF --fix -o FIXED.yaml``
+and ``breathless clean RECORDING -o OUT.csv``.
 
 Exit status: 0 clean, 1 findings, 2 unusable input (one line naming the file and the fix).
 """
@@ -21,6 +22,9 @@ def register(sub):
                    help="a motif file, a folder of motifs, a trajectory (.csv/.txt/.npy) or a cue sheet")
     p.add_argument("--profile", default="stage", help="stage (default: next to a person) or ur5e (the hardware)")
     p.add_argument("--json", action="store_true", help="print the findings as JSON")
+    p.add_argument("--fix", action="store_true",
+                   help="write the smallest change that passes (a motif: a uniform time stretch) to -o")
+    p.add_argument("-o", "--output", metavar="FIXED.yaml", help="where --fix writes the fixed motif")
     p.set_defaults(func=_cmd_lint)
 
     p = sub.add_parser("clean", help="make a teach recording replayable: drop stale repeats, smooth, ramp the ends")
@@ -97,6 +101,8 @@ def _cmd_lint(args) -> int:
     from .profiles import get_profile
 
     get_profile(args.profile)  # a wrong name is a usage error (exit 2) before any work
+    if getattr(args, "fix", False):
+        return _cmd_fix(args)
     results = [r for p in args.paths for r in lint_path(p, args.profile)]
     if args.json:
         print(json.dumps({"files": [rep.to_dict() for _, rep, _ in results]}, indent=1))
@@ -109,11 +115,45 @@ def _cmd_lint(args) -> int:
     return 0 if all(rep.ok for _, rep, _ in results) else 1
 
 
+def _cmd_fix(args) -> int:
+    from ..motif import load_motif, save_motif
+    from .fix import fix_motif
+    from .retime import RetimeRefused
+
+    if len(args.paths) != 1 or Path(args.paths[0]).suffix.lower() not in MOTIF_SUFFIXES:
+        raise UserError("--fix takes one motif file (.yaml); trajectories: `breathless play … --fit`, "
+                        "recordings: `breathless clean`")
+    if not args.output or Path(args.output).suffix.lower() not in MOTIF_SUFFIXES:
+        raise UserError("--fix needs -o FIXED.yaml (a .yaml file to write the fixed motif to)")
+    path = Path(args.paths[0])
+    if not path.exists():
+        raise UserError(f"{path}: no such file")
+    try:
+        result = fix_motif(load_motif(path), args.profile)
+    except RetimeRefused as e:
+        if args.json:
+            print(json.dumps({**e.report.to_dict(), "output": None, "stretch": None, "change": None}))
+        else:
+            print(e.report.summary())
+            print(f"{path}: neither slowing down nor a smaller gesture fixes this; nothing written")
+        return 1
+    if not result.report.ok:
+        print(result.report.summary())
+        return 1
+    save_motif(result.motif, args.output)
+    if args.json:
+        print(json.dumps({**result.report.to_dict(), "path": str(path), "output": args.output,
+                          "stretch": result.stretch, "change": result.change}))
+    else:
+        print(f"{path}: {result.change}; wrote {args.output} (clean, profile {args.profile})")
+    return 0
+
+
 def _cmd_clean(args) -> int:
-    from ..trajectory import load_trajectory, save_trajectory
+    from ..trajectory import load_trajectory
     from .clean import clean
-    from .lint import lint
     from .profiles import get_profile
+    from .retime import RetimeRefused
 
     get_profile(args.profile)
     if not 0 < args.max_deviation <= 0.02:
@@ -124,14 +164,40 @@ def _cmd_clean(args) -> int:
     out = check_output(args.output, "-o", TRAJECTORY_SUFFIXES)
     t, q = load_trajectory(args.recording, allow_repeated_times=True)
     check_take(args.recording, t)
-    (tc, qc), info = clean(t, q, args.max_deviation, args.rate, args.profile)
-    report = lint(tc, qc, args.profile, source=str(out))
-    if report.ok:   # a cleaned recording that fails its own lint is not written
-        save_trajectory(out, tc, qc)
-    print(f"{args.recording}: {info.samples_in} samples, {info.readings} distinct readings; smoothed "
-          f"(σ {info.sigma * 1000:.0f} ms, within {info.deviation:.4f} rad of the recording), ramps "
-          f"{info.ramp_in:.2f} s in / {info.ramp_out:.2f} s out")
+    try:
+        (tc, qc), info = clean(t, q, args.max_deviation, args.rate, args.profile, source=args.recording)
+    except RetimeRefused as e:
+        print(e.report.summary())
+        print(f"{args.recording}: slowing down cannot fix this; nothing written to {out}")
+        return 1
+    print(f"{args.recording}: " + "\n".join(info.lines()))
+    report = write_checked(out, tc, qc, args.profile)
     print(report.summary())
     if not report.ok:
         print(f"{out}: not written (the cleaned recording does not pass the lint)", file=sys.stderr)
     return 0 if report.ok else 1
+
+
+def write_checked(out, t, q, profile="stage", stage=None):
+    """Write ``(t, q)`` to ``out`` only if the file, read back, passes the lint; returns that lint.
+
+    The verdict is the file's, after its number formatting: it is written beside ``out``,
+    read back and linted, and moved into place only when clean (otherwise removed).
+    """
+    import os
+
+    from ..trajectory import load_trajectory, save_trajectory
+    from .lint import lint
+
+    out = Path(out)
+    tmp = out.with_name(f".{out.stem}.checking{out.suffix}")
+    try:
+        save_trajectory(tmp, t, q)
+        tb, qb = load_trajectory(tmp)
+        report = lint(tb, qb, profile, stage=stage, source=str(out))
+        if report.ok:
+            os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return report
