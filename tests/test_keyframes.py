@@ -183,11 +183,11 @@ def test_bad_keyframes_name_the_key_and_the_fix(change, message):
 @pytest.mark.parametrize("data, message", [
     ({"keyframes": [{"t": float("nan")}]}, "keyframes[0].t: expected a finite number"),
     ({"keyframes": [{"t": 0, "hold": 1e300}]}, "keyframes[0].hold: 1e+300 s is more than a day"),
-    ({"keyframes": [{"t": 0}], "duration": 1e9}, "duration: 1e+09 s is more than a day"),
+    ({"keyframes": [{"t": 0}], "duration": 1e9}, "duration: 1000000000.0 is beyond the 86400 s"),
     ({"path": {"shape": "circle", "centre": [0.4, 0, 0.2], "size": 0.1, "period": 1e-300}},
      "path.period: 1e-300 s is too short"),
     ({"path": {"shape": "circle", "centre": [0.4, 0, 0.2], "size": 0.1, "period": 4}, "duration": 1e300},
-     "duration: 1e+300 s is more than a day"),
+     "duration: 1e+300 is beyond the 86400 s"),
 ])
 def test_hostile_numbers_are_refused_with_the_field(data, message):
     with pytest.raises(MotifError) as e:

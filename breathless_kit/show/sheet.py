@@ -57,8 +57,10 @@ MATERIAL_COLUMNS = ("Name", "Motif", "Args")
 SEQUENCE_COLUMNS = ("Material", "Duration", "Music", "Lighting", "Notes")
 TEACH_SECONDS = 10.0
 ARG_RANGES = {"speed": (0.05, 20.0), "amp": (0.0, 4.0), "seconds": (0.002, limits.MAX_SHOW_SECONDS),
-              "damping": (0.001, 10.0), "threshold": (0.1, 1000.0)}
-"""Allowed Args values, inclusive (speed and amp are factors; seconds s; damping; threshold N)."""
+              "damping": (0.001, 10.0), "threshold": (0.1, 1000.0),
+              "keys": (1, 64), "pose_seconds": (0.5, 600.0), "timeout": (0.5, 600.0)}
+"""Allowed Args values, inclusive (speed and amp are factors; seconds s; damping; threshold N;
+teach_keys: keys a count, pose_seconds and timeout s)."""
 MAX_XLSX_BYTES = 64 * 1024 * 1024
 """Most bytes an .xlsx may inflate to (a "zip bomb" of 10⁷ rows is refused before reading)."""
 
