@@ -56,13 +56,14 @@ def lint_path(path, profile="stage") -> list:
                         "(.csv, .txt, .npy) or a cue sheet")
     if _is_sheet(path):
         from ..show.compile import lint_sheet
+        from ..show.sync import song_lines
 
         rep = lint_sheet(path, profile=profile)
         entry = {"path": str(path), "ok": rep.ok,
                  "violations": [f.to_dict() for f in getattr(rep.safety, "findings", [])]}
         s = rep.summary
         head = f"{path}: {s.get('cues', '?')} cues, {s.get('total', '')}"
-        lines = [head] + rep.lines() + ([f"{path}: clean"] if rep.ok else [])
+        lines = [head] + song_lines(s) + rep.lines() + ([f"{path}: clean"] if rep.ok else [])
         return [(str(path), _Entry(entry), lines)]
     if path.is_dir():
         files = motif_files(path)

@@ -9,6 +9,7 @@ import json
 from pathlib import Path
 
 from ..errors import UserError
+from .sync import song_lines
 
 
 def register(sub):
@@ -78,6 +79,8 @@ def _cmd_show(args) -> int:
         state.unlink(missing_ok=True)
     s = show.summary()
     print(f"{args.sheet}: {s['cues']} cues, {s['total']} planned, {s['breaks']} break(s); state {state}")
+    for line in song_lines(s):   # each song's tempo (show/sync.py)
+        print(line)
     options = {"realtime": not args.fast} if args.robot.strip().lower() == "sim" else {}
     if args.fast and not options:
         raise UserError(f"--fast runs the simulated robot as fast as possible; it cannot speed up {args.robot}")
@@ -130,6 +133,8 @@ def lint_sheet_cli(path, profile="stage", as_json=False) -> int:
     else:
         s = report.summary
         print(f"{path}: {s['cues']} cues, {s['total']} ({s['total_s']:.0f} s), {s['breaks']} break(s)")
+        for line in song_lines(s):   # each song's tempo (show/sync.py)
+            print(line)
         for line in report.lines():
             print(line)
         if report.ok:

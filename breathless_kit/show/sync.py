@@ -42,7 +42,7 @@ def uses_beats(motif) -> bool:
         return False
     if getattr(motif, "uses_beats", False):
         return True
-    return any(t.beats is not None for m in motif.joints.values() for t in m.terms)
+    return any(t.beats is not None for m in getattr(motif, "joints", {}).values() for t in m.terms)
 
 
 def retempo(motif, bpm: float):
@@ -289,7 +289,10 @@ class BeatSync:
                     transition_s=round(float(t[-1]), 4), entry_s=round(duration, 4))
         if len(ts) < 2:
             return robot.move_to(target)
-        return robot.play(ts, qs, stop=r.interrupt)
+        stats = robot.play(ts, qs, stop=r.interrupt)
+        if stats.stopped_early:   # an operator command during the entry: the runner handles it
+            r._check_commands()
+        return stats
 
     def record(self, t0_show, t, offset, stats):
         """A body stream ended: keep the samples it sent and the song times they went out at."""
@@ -335,3 +338,14 @@ def sync_report(events) -> list:
     return [{k: e.get(k) for k in ("cue", "label", "song", "song_bpm", "motion_bpm", "beats", "max_offset_ms",
                                    "mean_offset_ms")}
             for e in events if e.get("event") == "beat_sync" and e.get("synced")]
+
+
+def song_lines(summary: dict) -> list:
+    """The summary's songs as one line for the terminal: ``songs: 01_alarm.wav 96.0 BPM, … (no beat: …)``."""
+    songs = summary.get("songs") or []
+    if not songs:
+        return []
+    parts = [f"cue {s['cue']} {s['file']} " + (f"{s['bpm']:.1f} BPM" if s["bpm"] is not None else "no beat")
+             + (f" ({s['tempo_changes']} tempo change(s))" if s.get("tempo_changes") else "") for s in songs]
+    return ["songs: " + ", ".join(parts)]
+
