@@ -35,8 +35,9 @@ from .errors import UserError
 
 RATE = 22050          # librosa's usual analysis rate: enough for beats, half the memory of 44.1 kHz
 HOP = 128             # 5.8 ms frames
-MAX_SECONDS = 3600.0  # longest song analysed (bounded memory: 1 h at 22 050 Hz float32 is 318 MB)
+MAX_SECONDS = 1800.0  # longest song analysed: bounded memory (a 20-minute song peaks at about 300 MB)
 BPM_RANGE = (50.0, 210.0)
+N_FFT, N_MELS, F_MAX = 1024, 48, 1500.0   # the onset envelope: 46 ms frames, the kick-and-snare band
 MIN_PULSE = 4.0      # onset strength (mean rise in dB per mel band) a beat must reach
 
 
@@ -73,7 +74,7 @@ def load_audio(path, sr: int | None = RATE) -> tuple[np.ndarray, int]:
 
     Reads WAV, FLAC, OGG and the other formats libsndfile knows, block by block (memory stays the
     size of the mono result). Raises :class:`UserError` naming the file when it is missing,
-    unreadable, empty or longer than an hour.
+    unreadable, empty or longer than :data:`MAX_SECONDS`.
     """
     import soundfile  # comes with librosa
 
@@ -96,24 +97,54 @@ def load_audio(path, sr: int | None = RATE) -> tuple[np.ndarray, int]:
         import soxr  # comes with librosa
 
         resampler = soxr.ResampleStream(info.samplerate, target, 1, dtype="float32", quality="HQ")
-    parts = []
+    y = np.zeros(int(np.ceil(info.frames * target / info.samplerate)) + 64, dtype=np.float32)
+    n = 0
+
+    def put(x):
+        nonlocal y, n
+        if n + len(x) > len(y):   # a resampler that gives a few more samples than the ratio says
+            y = np.concatenate([y, np.zeros(n + len(x) - len(y), np.float32)])
+        y[n:n + len(x)] = x
+        n += len(x)
+
     try:
         with soundfile.SoundFile(str(p)) as f:
             for block in f.blocks(blocksize=1 << 16, dtype="float32", always_2d=True):
                 mono = block.mean(axis=1, dtype=np.float32)
-                parts.append(resampler.resample_chunk(mono) if resampler else mono)
+                put(resampler.resample_chunk(mono) if resampler else mono)
             if resampler:
-                parts.append(resampler.resample_chunk(np.zeros(0, np.float32), last=True))
+                put(resampler.resample_chunk(np.zeros(0, np.float32), last=True))
     except RuntimeError as e:
         raise UserError(f"{p}: the audio could not be decoded ({e}); export it again as WAV") from None
-    y = np.concatenate(parts).astype(np.float32, copy=False) if parts else np.zeros(0, np.float32)
-    return y, target
+    return y[:n], target   # a view: no second copy of the song
 
 
-def _onset_envelope(y: np.ndarray, sr: int) -> np.ndarray:
+def _onset_envelope(y: np.ndarray, sr: int, chunk: int = 8192) -> np.ndarray:
+    """librosa's onset strength below 1.5 kHz (48 mel bands, 1024-sample frames at :data:`HOP`).
+
+    The same numbers as ``librosa.onset.onset_strength(y=y, …)``, but the mel spectrogram is
+    computed ``chunk`` frames at a time (each chunk reads exactly the samples its frames cover,
+    zeros beyond the ends, as librosa's centred frames do) and turned into dB with the whole
+    song's peak: memory stays a few tens of MB whatever the song's length (the full STFT of a
+    30-minute song would be 1.3 GB)."""
     import librosa
 
-    return librosa.onset.onset_strength(y=y, sr=sr, hop_length=HOP, n_fft=1024, n_mels=48, fmax=1500.0)
+    pad = N_FFT // 2
+    n_frames = 1 + len(y) // HOP
+    parts = []
+    for f0 in range(0, n_frames, chunk):
+        f1 = min(n_frames, f0 + chunk)
+        a, z = f0 * HOP - pad, (f1 - 1) * HOP + pad     # the samples frames f0 … f1-1 span
+        seg = np.zeros(z - a, dtype=np.float32)
+        lo, hi = max(a, 0), min(z, len(y))
+        if hi > lo:
+            seg[lo - a:hi - a] = y[lo:hi]
+        mel = librosa.feature.melspectrogram(y=seg, sr=sr, n_fft=N_FFT, hop_length=HOP, center=False,
+                                             n_mels=N_MELS, fmax=F_MAX)
+        parts.append(10.0 * np.log10(np.maximum(mel, 1e-10)).astype(np.float32))
+    db = np.concatenate(parts, axis=1)
+    db = np.maximum(db, db.max() - 80.0)   # librosa's power_to_db(top_db=80), over the whole song
+    return librosa.onset.onset_strength(S=db, sr=sr, n_fft=N_FFT, hop_length=HOP)
 
 
 def _autocorrelation(env: np.ndarray, sr: int) -> np.ndarray:
@@ -198,7 +229,8 @@ def _refine(y: np.ndarray, sr: int, beats: np.ndarray, reach: float = 0.025) -> 
     n = len(y) // step
     if n < 3:
         return beats
-    energy = np.sqrt(np.mean(y[: n * step].astype(np.float64).reshape(n, step) ** 2, axis=1))
+    blocks = y[: n * step].reshape(n, step)
+    energy = np.sqrt(np.einsum("ij,ij->i", blocks, blocks) / step)   # no float64 copy of the song
     kernel = np.hanning(5)
     env = np.log1p(1000.0 * np.convolve(energy, kernel / kernel.sum(), mode="same"))
     rise = np.diff(env, prepend=env[0])
@@ -282,6 +314,22 @@ def _segments(beats: np.ndarray, tol: float = 0.04) -> list[tuple[float, float]]
     return out
 
 
+def _tempogram_chunks(env: np.ndarray, sr: int, hop: int, win: int, chunk: int = 4096,
+                      lags: slice = slice(None)) -> np.ndarray:
+    """librosa's tempogram of ``env`` (rows ``lags`` of it, float32), computed ``chunk`` columns at a
+    time, each with ``win`` frames of context on both sides, so every column kept is the one the
+    whole-envelope call gives."""
+    import librosa
+
+    out = []
+    for c0 in range(0, len(env), chunk):
+        c1 = min(len(env), c0 + chunk)
+        a, z = max(0, c0 - win), min(len(env), c1 + win)
+        tg = librosa.feature.tempogram(onset_envelope=env[a:z], sr=sr, hop_length=hop, win_length=win)
+        out.append(tg[lags, c0 - a:c1 - a].astype(np.float32))
+    return np.concatenate(out, axis=1)
+
+
 def _tempo_sections(env: np.ndarray, sr: int, window: float = 4.0, threshold: float = 0.7):
     """Frame ranges ``[(a, z), ...]`` of steady tempo: cut where the 4 s tempogram before a frame
     differs from the one after it (cosine similarity under ``threshold``); no section under 3 s."""
@@ -290,11 +338,10 @@ def _tempo_sections(env: np.ndarray, sr: int, window: float = 4.0, threshold: fl
     k = 4   # at a quarter of the frame rate (23 ms): enough to see a tempo change, 4 × less work
     env4 = env[: len(env) // k * k].reshape(-1, k).max(axis=1)
     hop4 = HOP * k
-    local = librosa.feature.tempogram(onset_envelope=env4, sr=sr, hop_length=hop4,
-                                      win_length=int(round(window * sr / hop4)))
+    win = int(round(window * sr / hop4))
     lag_max = int(60.0 * sr / hop4 / BPM_RANGE[0] * 2.2)
-    col = local[1:lag_max]
-    col = col / (np.linalg.norm(col, axis=0, keepdims=True) + 1e-12)
+    col = _tempogram_chunks(env4, sr, hop4, win, lags=slice(1, lag_max))
+    col /= np.linalg.norm(col, axis=0, keepdims=True) + 1e-12
     half = int(window / 2 * sr / hop4)
     n = col.shape[1]
     cuts = []

@@ -156,3 +156,18 @@ def test_a_long_steady_song_does_not_drift():
     grid = track_beats((y, RATE))
     _assert_on_beats(grid, truth, tol=0.005)
     assert abs(grid.bpm - 113) <= 0.05
+
+
+def test_chunked_analysis_equals_librosa_on_the_whole_song():
+    # bounded memory: the envelope and the tempogram are computed in chunks; the numbers are librosa's
+    import librosa
+
+    from breathless_kit import music
+
+    y, _ = synth_rhythm(113, 12.0, "drums")
+    whole = librosa.onset.onset_strength(y=y, sr=RATE, hop_length=music.HOP, n_fft=music.N_FFT,
+                                         n_mels=music.N_MELS, fmax=music.F_MAX)
+    env = music._onset_envelope(y, RATE, chunk=333)
+    np.testing.assert_allclose(env, whole, rtol=1e-5, atol=1e-4)
+    tg = librosa.feature.tempogram(onset_envelope=env, sr=RATE, hop_length=music.HOP, win_length=200)
+    np.testing.assert_allclose(music._tempogram_chunks(env, RATE, music.HOP, 200, chunk=250), tg, atol=1e-6)
