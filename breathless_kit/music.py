@@ -72,7 +72,7 @@ class BeatGrid:
 def load_audio(path, sr: int | None = RATE) -> tuple[np.ndarray, int]:
     """``(y, sr)``: the song at ``path`` as mono float32, resampled to ``sr`` (None: the file's own rate).
 
-    Reads WAV, FLAC, OGG and the other formats libsndfile knows, block by block (memory stays the
+    Reads WAV, FLAC, OGG, MP3 and the other formats libsndfile knows, block by block (memory stays the
     size of the mono result). Raises :class:`UserError` naming the file when it is missing,
     unreadable, empty or longer than :data:`MAX_SECONDS`.
     """
@@ -80,12 +80,12 @@ def load_audio(path, sr: int | None = RATE) -> tuple[np.ndarray, int]:
 
     p = Path(path)
     if not p.is_file():
-        raise UserError(f"{p}: no such audio file; give the path of a WAV (or FLAC/OGG) song")
+        raise UserError(f"{p}: no such audio file; give the path of a WAV (or FLAC, OGG, MP3) song")
     try:
         info = soundfile.info(str(p))
     except Exception as e:  # libsndfile's message says what is wrong with the file
         raise UserError(f"{p}: not a readable audio file ({str(e).strip() or type(e).__name__}); "
-                        "export it as WAV, FLAC or OGG") from None
+                        "export it as WAV, FLAC, OGG or MP3") from None
     if info.frames <= 0 or info.samplerate <= 0:
         raise UserError(f"{p}: the audio file holds no samples")
     if info.frames / info.samplerate > MAX_SECONDS:
@@ -393,7 +393,7 @@ def _stitch(parts: list[np.ndarray]) -> np.ndarray:
 
 
 def track_beats(song) -> BeatGrid:
-    """The beat grid of ``song``: a path (WAV/FLAC/OGG) or ``(y, sr)`` (mono float samples).
+    """The beat grid of ``song``: a path (WAV/FLAC/OGG/MP3) or ``(y, sr)`` (mono float samples).
 
     Raises :class:`NoBeatError` (a :class:`UserError`) when there is no beat to find (silence,
     a held chord, under 2 s of audio).

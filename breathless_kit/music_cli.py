@@ -9,7 +9,7 @@ import json
 
 def register(sub):
     p = sub.add_parser("tempo", help="tempo (BPM) and beat times of a song (librosa's beat tracker, offline)")
-    p.add_argument("song", help="a song: WAV (or FLAC / OGG)")
+    p.add_argument("song", help="a song: WAV (or FLAC, OGG, MP3)")
     p.add_argument("--json", action="store_true", help='print {"bpm": ..., "beats": [...], ...} as JSON')
     p.set_defaults(func=_cmd_tempo)
 

@@ -171,3 +171,15 @@ def test_chunked_analysis_equals_librosa_on_the_whole_song():
     np.testing.assert_allclose(env, whole, rtol=1e-5, atol=1e-4)
     tg = librosa.feature.tempogram(onset_envelope=env, sr=RATE, hop_length=music.HOP, win_length=200)
     np.testing.assert_allclose(music._tempogram_chunks(env, RATE, music.HOP, 200, chunk=250), tg, atol=1e-6)
+
+
+@pytest.mark.parametrize("fmt", ["FLAC", "OGG", "MP3"])
+def test_the_sheet_formats_decode_to_the_same_beats(tmp_path, fmt):
+    import soundfile
+
+    y, truth = synth_rhythm(124, 6.0, "drums")
+    path = tmp_path / f"song.{fmt.lower()}"
+    soundfile.write(str(path), y, RATE, format=fmt)
+    grid = track_beats(path)
+    assert abs(grid.bpm - 124) <= 1.0
+    _assert_on_beats(grid, truth)
