@@ -8,7 +8,6 @@ in a process also pays librosa's import (numba's compiled cache), printed apart.
 """
 import tempfile
 import time
-import wave
 from pathlib import Path
 
 import numpy as np
@@ -17,15 +16,11 @@ GOAL_S = 5.0
 
 
 def _write_song(path: Path, seconds: float = 240.0, rate: int = 44100):
+    from breathless_kit.show.audio import write_wav
     from breathless_kit.show.drums import synth_rhythm
 
     y, beats = synth_rhythm([(0, 96), (120.0, 128)], seconds, "drums", rate=rate, seed=3)
-    stereo = np.column_stack([y, 0.8 * y])
-    with wave.open(str(path), "wb") as w:
-        w.setnchannels(2)
-        w.setsampwidth(2)
-        w.setframerate(rate)
-        w.writeframes((np.clip(stereo, -1, 1) * 32767).round().astype("<i2").tobytes())
+    write_wav(path, np.column_stack([y, 0.8 * y]), rate)
     return beats
 
 

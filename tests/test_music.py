@@ -4,7 +4,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import wave
 
 import numpy as np
 import pytest
@@ -83,12 +82,7 @@ def test_load_audio_reads_a_stereo_44k_file_as_mono_22k(tmp_path):
     rate = 44100
     t = np.arange(int(1.5 * rate)) / rate
     left, right = 0.5 * np.sin(2 * np.pi * 220 * t), 0.25 * np.sin(2 * np.pi * 220 * t)
-    path = tmp_path / "stereo.wav"
-    with wave.open(str(path), "wb") as w:
-        w.setnchannels(2)
-        w.setsampwidth(2)
-        w.setframerate(rate)
-        w.writeframes((np.column_stack([left, right]) * 32767).round().astype("<i2").tobytes())
+    path = write_wav(tmp_path / "stereo.wav", np.column_stack([left, right]), rate)
     y, sr = load_audio(path)
     assert sr == 22050 and y.dtype == np.float32 and y.ndim == 1
     assert abs(len(y) - 1.5 * 22050) <= 2
@@ -104,7 +98,7 @@ def test_bad_files_are_user_errors_naming_the_file(tmp_path):
     (tmp_path / "text.wav").write_text("not audio")
     with pytest.raises(UserError, match=r"text\.wav: not a readable audio file"):
         load_audio(tmp_path / "text.wav")
-    write_wav(tmp_path / "empty.wav", np.zeros(0))
+    write_wav(tmp_path / "empty.wav", np.zeros(0), RATE)
     with pytest.raises(UserError, match="no samples"):
         load_audio(tmp_path / "empty.wav")
 
@@ -134,7 +128,7 @@ def test_tempo_cli_bad_input_exits_2_without_traceback(tmp_path, make, capsys):
     if make == "garbage":
         path.write_bytes(b"RIFF\x00\x00garbage")
     elif make == "silent":
-        write_wav(path, np.zeros(RATE * 3))
+        write_wav(path, np.zeros(RATE * 3), RATE)
     assert main(["tempo", str(path)]) == 2
     err = capsys.readouterr().err
     assert "x.wav" in err and "Traceback" not in err

@@ -28,13 +28,20 @@ def synth_song(path, seconds: float = 2.0, seed="song", rate: int = 8000) -> Pat
     t = np.arange(int(seconds * rate)) / rate
     y = sum(np.sin(2 * np.pi * root * r * t) for r in (1.0, 1.25, 1.5, 2.0)) / 4
     y *= 0.6 * np.minimum(1.0, np.minimum(t / 0.05, (seconds - t) / 0.3))
+    return write_wav(path, y, rate)
+
+
+def write_wav(path, y, rate: int) -> Path:
+    """Write audio in [-1, 1] as a 16-bit WAV: ``y`` shape (N,) mono or (N, channels); folders created."""
+    frames = np.asarray(y, dtype=float)
+    frames = frames[:, None] if frames.ndim == 1 else frames
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with wave.open(str(path), "wb") as w:
-        w.setnchannels(1)
+        w.setnchannels(frames.shape[1])
         w.setsampwidth(2)
         w.setframerate(rate)
-        w.writeframes((np.clip(y, -1, 1) * 32767).astype("<i2").tobytes())
+        w.writeframes((np.clip(frames, -1, 1) * 32767).astype("<i2").tobytes())
     return path
 
 

@@ -11,10 +11,11 @@ beat itself is not moved).
 """
 from __future__ import annotations
 
-import wave
 from pathlib import Path
 
 import numpy as np
+
+from .audio import write_wav
 
 RATE = 22050
 
@@ -98,20 +99,11 @@ def synth_rhythm(tempo, seconds: float, kind: str = "click", rate: int = RATE, f
     return (0.8 * y / peak).astype(np.float32), beats
 
 
-def write_wav(path, y: np.ndarray, rate: int = RATE) -> Path:
-    """Write mono float audio in [-1, 1] as a 16-bit WAV (parent folders created)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with wave.open(str(path), "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(rate)
-        w.writeframes((np.clip(y, -1, 1) * 32767).round().astype("<i2").tobytes())
-    return path
-
-
 def write_rhythm(path, tempo, seconds: float, kind: str = "click", rate: int = RATE, **kw) -> np.ndarray:
     """Synthesise a rhythm into ``path`` (WAV) and return its true beat times."""
     y, beats = synth_rhythm(tempo, seconds, kind, rate, **kw)
     write_wav(path, y, rate)
     return beats
+
+
+__all__ = ["RATE", "beat_times", "synth_rhythm", "write_rhythm", "write_wav"]
