@@ -212,3 +212,24 @@ def test_rehearsal_report_gives_the_largest_beat_offset(stage, tmp_path):
     assert [c["label"] for c in rep["beat_sync"]] == ["Groove"]
     assert rep["beat_sync_max_offset_ms"] is not None and rep["beat_sync_max_offset_ms"] < 3.0
     assert rep["summary"]["songs"][0]["bpm"] == pytest.approx(SONG_BPM, abs=0.1)
+
+
+def test_retempo_uses_a_motifs_own_hook_for_beat_keys():
+    # the contract keyframe / path motifs follow: uses_beats, tempo, and with_tempo(bpm)
+    import dataclasses
+
+    @dataclasses.dataclass(frozen=True)
+    class Keyed:
+        tempo: float
+        duration: float
+        uses_beats: bool = True
+        tempo_fixed: bool = False
+
+        def with_tempo(self, bpm):
+            return dataclasses.replace(self, tempo=bpm, duration=self.duration * self.tempo / bpm)
+
+    m = Keyed(tempo=120.0, duration=10.0)
+    assert sync.follows_song(m) and not sync.follows_song(dataclasses.replace(m, tempo_fixed=True))
+    out = sync.retempo(m, 90.0)
+    assert out.tempo == 90.0
+    assert out.duration == pytest.approx(round(10.0 * 120 / 90 / (60 / 90)) * 60 / 90)   # whole beats at 90

@@ -49,14 +49,19 @@ def retempo(motif, bpm: float):
     """``motif`` played at ``bpm``: its beat-timed parts rescaled, the rest untouched.
 
     Sinusoid terms given in beats get ``freq × bpm / tempo``; a motif with its own
-    ``with_tempo(bpm)`` (keyframes with ``beat:`` keys) does it itself. The duration is rounded
-    to a whole number of beats (at least one)."""
+    ``with_tempo(bpm)`` (keyframes with ``beat:`` keys) does it itself (its times scale). The duration
+    is rounded to a whole number of beats (at least one)."""
     hook = getattr(motif, "with_tempo", None)
     beat = 60.0 / bpm
-    duration = max(1, round(motif.duration / beat)) * beat
-    if callable(hook):
+
+    def whole_beats(seconds):
+        return max(1, round(seconds / beat)) * beat
+
+    if callable(hook):   # its times scale with the tempo: round the result
         out = hook(bpm)
+        duration = whole_beats(out.duration)
         return dataclasses.replace(out, duration=duration) if abs(out.duration - duration) > 1e-9 else out
+    duration = whole_beats(motif.duration)   # sinusoids: the same length, other frequencies
     k = bpm / motif.tempo
     joints = {j: dataclasses.replace(m, terms=tuple(dataclasses.replace(t, freq=t.freq * k) if t.beats is not None
                                                       else t for t in m.terms))
