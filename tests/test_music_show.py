@@ -233,3 +233,16 @@ def test_retempo_uses_a_motifs_own_hook_for_beat_keys():
     out = sync.retempo(m, 90.0)
     assert out.tempo == 90.0
     assert out.duration == pytest.approx(round(10.0 * 120 / 90 / (60 / 90)) * 60 / 90)   # whole beats at 90
+
+
+def test_a_long_wait_for_the_beat_is_a_pause_not_a_creep():
+    rate = 500.0
+    t = np.arange(251) / rate                                # 0.5 s of transition
+    q = np.outer(t / t[-1], np.full(6, 0.2))
+    ts, qs = sync.entry_to_beat(t, q, 3.0, rate)              # the beat is 3 s away
+    assert ts[-1] == pytest.approx(3.0) and len(ts) == 1501
+    moving = np.flatnonzero(np.abs(np.diff(qs[:, 0])) > 0)
+    assert (moving[-1] + 1) / rate == pytest.approx(0.75)   # slowed 1.5×, then still
+    np.testing.assert_allclose(qs[-1], q[-1])
+    ts, qs = sync.entry_to_beat(t, q, 0.6, rate)              # close: only slowed
+    assert ts[-1] == pytest.approx(0.6) and np.all(np.abs(np.diff(qs[:, 0])) > 0)

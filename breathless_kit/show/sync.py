@@ -7,8 +7,8 @@
   whole beats, so a cue that repeats the motif stays on the grid.
 - **sync:beat** (:class:`BeatSync`, used by the runner): the motion starts on the first beat
   after GO that the entry transition can reach; the transition is planned, then slowed
-  (time-scaled, so every limit it met still holds) to arrive on that beat
-  (:func:`arrival`, :func:`stretch`).
+  (time-scaled by up to 1.5×, so every limit it met still holds) and held at its end to
+  arrive on that beat (:func:`arrival`, :func:`stretch`, :func:`entry_to_beat`).
 - **The measured offset** (:func:`beat_offsets`): from the samples actually commanded during
   the cue's body and the controller clock they were sent on, the time at which the
   motion really started is fitted window by window; the largest distance between a beat of
@@ -172,6 +172,19 @@ def stretch(t, q, duration: float, rate: float = 500.0):
     return tn, np.column_stack([np.interp(src, t, q[:, j]) for j in range(6)])
 
 
+def entry_to_beat(t, q, duration: float, rate: float = 500.0, max_slowdown: float = 1.5):
+    """The entry ``(t, q)`` made to last ``duration`` s: the transition slowed by up to ``max_slowdown``,
+    then held still at its end for the rest (a long wait for the first beat is a pause, not a creep)."""
+    t = np.asarray(t, dtype=float)
+    moving = float(t[-1]) if len(t) > 1 else 0.0
+    ts, qs = stretch(t, q, min(duration, moving * max_slowdown) if moving > 0 else 0.0, rate)
+    n_total = int(round(duration * rate))
+    if n_total + 1 > len(ts):
+        ts = np.arange(n_total + 1) / rate
+        qs = np.vstack([qs, np.repeat(qs[-1:], n_total + 1 - len(qs), axis=0)])
+    return ts, qs
+
+
 # --- measuring: the motion's phase against the song's beats ---------------------------
 
 def fit_start(ts, q, body, guess: float, beat: float, step: float = 0.002) -> float:
@@ -289,7 +302,7 @@ class BeatSync:
             return robot.move_to(target)
         beat, duration = found
         self.planned = beat
-        ts, qs = stretch(t, q, duration, rate)
+        ts, qs = entry_to_beat(t, q, duration, rate)
         r.log.write("beat_entry", cue=self.plan.cue.index, song_time=round(now, 4), beat=round(beat, 4),
                     transition_s=round(float(t[-1]), 4), entry_s=round(duration, 4))
         if len(ts) < 2:
