@@ -85,7 +85,6 @@ class Runner(CuePlayer):
         self.interrupt = threading.Event()
         self.state = ShowState()
         self._show_anchor = (0.0, 0.0)   # (show_time, robot timestamp) at the last sync
-        self.beat_probe = None           # a synced cue's recorder of the body's streams (show/sync.py)
         self._next_save = 0.0
         self._lock = threading.Lock()
         self.stopped = False

@@ -258,26 +258,32 @@ class BeatSync:
 
     The runner calls it at three points: created just after the cue's music started,
     :meth:`entry` instead of ``robot.move_to`` and :meth:`finish` after the body; while active,
-    the runner's streams hand it what they sent (``runner.beat_probe``)."""
+    the cue player's streams hand it what they sent (``player.beat_probe``, called from
+    ``_played``). It uses of the runner only ``state.show_time``, ``robot``, ``log``, ``show``,
+    ``profile``, ``interrupt``, ``_check_commands`` and its clock (``clock.tick()`` or ``_tick()``);
+    the cue player is ``runner.player`` when there is one, else the runner itself."""
 
     def __init__(self, runner, plan, fresh_start: bool):
         self.runner, self.plan = runner, plan
+        self.player = getattr(runner, "player", runner)
+        clock = getattr(runner, "clock", None)
+        self._tick = clock.tick if hasattr(clock, "tick") else runner._tick
         self.grid = getattr(plan, "beat_grid", None)
         self.active = bool(fresh_start and self.grid is not None and wants_sync(plan.cue))
         self.samples: list = []
         self.planned = None
-        runner.beat_probe = self.record if self.active else None   # a faulted attempt's probe is dropped too
+        self.player.beat_probe = self.record if self.active else None   # a faulted attempt's probe goes too
         if not self.active:
             return
-        runner._tick()
-        delay = getattr(runner, "_audio_delay_s", 0.0) if plan.cue.music is not None else 0.0
+        self._tick()
+        delay = getattr(self.player, "_audio_delay_s", 0.0) if plan.cue.music is not None else 0.0
         self.song_t0 = runner.state.show_time + float(delay or 0.0)
 
     def __bool__(self):
         return self.active
 
     def song_now(self) -> float:
-        self.runner._tick()
+        self._tick()
         return self.runner.state.show_time - self.song_t0
 
     def entry(self, target):
@@ -298,7 +304,7 @@ class BeatSync:
             r.log.write("beat_sync", cue=self.plan.cue.index, synced=False,
                         message="no beat left in the song after the transition; started without sync")
             self.active = False
-            r.beat_probe = None
+            self.player.beat_probe = None
             return robot.move_to(target)
         beat, duration = found
         self.planned = beat
@@ -327,7 +333,7 @@ class BeatSync:
         r = self.runner
         if not self.active:
             return None
-        r.beat_probe = None
+        self.player.beat_probe = None
         self.active = False
         cue = self.plan.cue
         m = cue.material.loaded
