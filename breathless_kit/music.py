@@ -79,6 +79,8 @@ def load_audio(path, sr: int | None = RATE) -> tuple[np.ndarray, int]:
     import soundfile  # comes with librosa
 
     p = Path(path)
+    if p.is_dir():
+        raise UserError(f"{p}: a folder, not an audio file; give the path of a WAV (or FLAC, OGG, MP3) song")
     if not p.is_file():
         raise UserError(f"{p}: no such audio file; give the path of a WAV (or FLAC, OGG, MP3) song")
     try:

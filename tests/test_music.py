@@ -101,6 +101,11 @@ def test_bad_files_are_user_errors_naming_the_file(tmp_path):
     write_wav(tmp_path / "empty.wav", np.zeros(0), RATE)
     with pytest.raises(UserError, match="no samples"):
         load_audio(tmp_path / "empty.wav")
+    write_wav(tmp_path / "long.wav", np.zeros(31 * 60 * 100), 100)   # 31 minutes at 100 Hz: a small file
+    with pytest.raises(UserError, match=r"long\.wav: 31 minutes of audio; songs up to 30 minutes"):
+        load_audio(tmp_path / "long.wav")
+    with pytest.raises(UserError, match="a folder, not an audio file"):
+        load_audio(tmp_path)
 
 
 def test_tempo_cli_json_and_text(tmp_path, capsys):
