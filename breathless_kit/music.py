@@ -38,7 +38,10 @@ HOP = 128             # 5.8 ms frames
 MAX_SECONDS = 1800.0  # longest song analysed: bounded memory (a 20-minute song peaks at about 300 MB)
 BPM_RANGE = (50.0, 210.0)
 N_FFT, N_MELS, F_MAX = 1024, 48, 1500.0   # the onset envelope: 46 ms frames, the kick-and-snare band
-MIN_PULSE = 4.0      # onset strength (mean rise in dB per mel band) a beat must reach
+TOP_DB = 80.0         # the onset envelope hears 80 dB below the song's peak (librosa's default)
+ONSET_DELAY = 0.010    # s: how late the envelope's peak (and so a tracked beat) is after a sharp onset,
+#                        at these frame settings (measured on the synthesised clicks and drums: 9–11 ms)
+PULSE_CONTRAST = 1.3  # beats must be this much stronger than the points halfway between them
 
 
 class NoBeatError(UserError):
@@ -145,7 +148,7 @@ def _onset_envelope(y: np.ndarray, sr: int, chunk: int = 8192) -> np.ndarray:
                                              n_mels=N_MELS, fmax=F_MAX)
         parts.append(10.0 * np.log10(np.maximum(mel, 1e-10)).astype(np.float32))
     db = np.concatenate(parts, axis=1)
-    db = np.maximum(db, db.max() - 80.0)   # librosa's power_to_db(top_db=80), over the whole song
+    db = np.maximum(db, db.max() - TOP_DB)   # as librosa's power_to_db(top_db=…), over the whole song
     return librosa.onset.onset_strength(S=db, sr=sr, n_fft=N_FFT, hop_length=HOP)
 
 
@@ -247,7 +250,8 @@ def _refine(y: np.ndarray, sr: int, beats: np.ndarray, reach: float = 0.025) -> 
         i = a + int(np.argmax(rise[a:z]))
         if rise[i] > floor:
             # the onset is where the rise starts: step back to the foot of the slope
-            while i > a and rise[i - 1] > 0.25 * rise[i]:
+            peak, foot = i, max(a, i - int(round(0.005 * sr / step)))   # the foot: at most 5 ms back
+            while i > foot and rise[i - 1] > 0.25 * rise[peak]:
                 i -= 1
             out[k] = i * step / sr
     return out
@@ -430,13 +434,14 @@ def track_beats(song) -> BeatGrid:
     beats = _stitch(parts)
     if len(beats) < 3:
         raise NoBeatError(f"{no_beat}: fewer than 3 beats); give it a song with a pulse")
-    # a pulse is onsets that stand out: at least MIN_PULSE (the envelope is a mean rise in dB per
-    # band, so the gain of the file does not matter) and three times the envelope's median
+    # a pulse is beats that stand out: stronger than the points between them (a held chord's ripple
+    # is as strong between its "beats" as on them) and than the envelope's typical value
     s = np.median(_strength(env, beats, sr))
-    if s < MIN_PULSE or s < 3.0 * np.median(env):
-        raise NoBeatError(f"{no_beat}: nothing rises above the sound more than {s:.1f} dB); "
+    between = np.median(_strength(env, (beats[1:] + beats[:-1]) / 2, sr))
+    if s < PULSE_CONTRAST * between or s < 3.0 * np.median(env) or s <= 0:
+        raise NoBeatError(f"{no_beat}: no onsets stand out as a pulse); "
                           "give it a song with a pulse, or drop sync:beat / beats")
-    beats = _refine(y, sr, beats)
+    beats = _refine(y, sr, beats - ONSET_DELAY)
     beats = np.unique(np.round(beats, 4))
     segs = _segments(beats)
     if not segs:
