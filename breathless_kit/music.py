@@ -196,7 +196,7 @@ def _track(env: np.ndarray, sr: int, bpm) -> np.ndarray:
     return librosa.frames_to_time(frames, sr=sr, hop_length=HOP)
 
 
-def _metrical_level(env: np.ndarray, sr: int, bpm: float, up: float = 0.75, down: float = 0.6) -> float:
+def _metrical_level(env: np.ndarray, sr: int, bpm: float, up: float = 0.58, down: float = 0.5) -> float:
     """Move ``bpm`` up or down by octaves (and up by three) to the level the strong onsets mark.
 
     Up: when the points between the tracked beats are as strong as the beats (≥ ``level`` of

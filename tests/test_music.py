@@ -182,3 +182,18 @@ def test_the_sheet_formats_decode_to_the_same_beats(tmp_path, fmt):
     grid = track_beats(path)
     assert abs(grid.bpm - 124) <= 1.0
     _assert_on_beats(grid, truth)
+
+
+@pytest.mark.parametrize("bpm", [66, 100, 128])
+def test_a_band_drums_bass_chord_and_noise(bpm):
+    # the drums under a plucked bass, a held chord and noise: the onsets no longer stand alone
+    y, truth = synth_rhythm(bpm, 10.0, "band", seed=1)
+    grid = track_beats((y, RATE))
+    assert abs(grid.bpm - bpm) <= 1.0
+    _assert_on_beats(grid, truth)
+
+
+def test_noise_alone_has_no_beat():
+    noise = 0.3 * np.random.default_rng(3).standard_normal(RATE * 6).astype(np.float32)
+    with pytest.raises(NoBeatError, match="no beat found"):
+        track_beats((noise, RATE))

@@ -76,10 +76,11 @@ def synth_rhythm(tempo, seconds: float, kind: str = "click", rate: int = RATE, f
     """``(y, beats)``: mono float32 audio in [-1, 1] at ``rate`` and the beat times (s) it was built on.
 
     ``kind`` ``"click"``: a metronome (accented click on every fourth beat); ``"drums"``: a rock
-    pattern, kick on beats 1 and 3, snare on 2 and 4, closed hi-hat on every eighth note.
+    pattern, kick on beats 1 and 3, snare on 2 and 4, closed hi-hat on every eighth note;
+    ``"band"``: the drums with a plucked bass on every beat, a held chord and a little noise.
     """
-    if kind not in ("click", "drums"):
-        raise ValueError(f"kind is 'click' or 'drums', not {kind!r}")
+    if kind not in ("click", "drums", "band"):
+        raise ValueError(f"kind is 'click', 'drums' or 'band', not {kind!r}")
     beats = beat_times(tempo, seconds - 0.1, first)  # every beat sounds whole
     y = np.zeros(int(round(seconds * rate)), dtype=np.float64)
     rng = np.random.default_rng(seed)
@@ -87,7 +88,7 @@ def synth_rhythm(tempo, seconds: float, kind: str = "click", rate: int = RATE, f
         accent, plain = _click(1500.0, rate), _click(1000.0, rate) * 0.6
         for k, b in enumerate(beats):
             _place(y, b, accent if k % 4 == 0 else plain, rate)
-    else:
+    if kind in ("drums", "band"):
         kick, hats = _kick(rate), [_hat(rate, rng) for _ in range(4)]
         snares = [_snare(rate, rng) for _ in range(2)]
         ends = np.append(beats[1:], 2 * beats[-1] - beats[-2] if len(beats) > 1 else beats[-1] + 0.5)
@@ -95,6 +96,13 @@ def synth_rhythm(tempo, seconds: float, kind: str = "click", rate: int = RATE, f
             _place(y, b, kick if k % 2 == 0 else snares[(k // 2) % 2], rate)
             _place(y, b, hats[k % 4], rate)
             _place(y, (b + nxt) / 2, hats[(k + 2) % 4] * 0.6, rate)
+    if kind == "band":   # a plucked bass on every beat, a held C major chord, a little noise
+        t = np.arange(len(y)) / rate
+        for k, b in enumerate(beats):
+            _place(y, b, 0.5 * np.sin(2 * np.pi * (55.0 if k % 2 else 73.4) * t[:int(0.4 * rate)])
+                   * np.exp(-t[:int(0.4 * rate)] / 0.2), rate)
+        y += 0.15 * sum(np.sin(2 * np.pi * f * t) for f in (261.6, 329.6, 392.0))
+        y += 0.05 * rng.standard_normal(len(y))
     peak = np.max(np.abs(y)) or 1.0
     return (0.8 * y / peak).astype(np.float32), beats
 
