@@ -199,10 +199,13 @@ def _track(env: np.ndarray, sr: int, bpm) -> np.ndarray:
 def _metrical_level(env: np.ndarray, sr: int, bpm: float, up: float = 0.58, down: float = 0.5) -> float:
     """Move ``bpm`` up or down by octaves (and up by three) to the level the strong onsets mark.
 
-    Up: when the points between the tracked beats are as strong as the beats (≥ ``level`` of
-    them), they are beats too (a 180 BPM click tracked at 90). Down: when every other beat is
-    much weaker than its neighbours, the weak ones are subdivisions (hi-hats on eighth notes
-    tracked as beats). Stays within :data:`BPM_RANGE`.
+    Up: when the points between the tracked beats (halves, or thirds) are nearly as strong as the
+    beats (≥ ``up`` of their median strength), they are beats too (a 180 BPM click tracked at 90;
+    a band's snare between its kicks). Down: when every other beat is much weaker than its
+    neighbours (< ``down``), the weak ones are subdivisions (hi-hats on eighth notes tracked as
+    beats). Stays within :data:`BPM_RANGE`. Measured on the synthesised rhythms: hats between
+    beats reach 0.55 of the beats, a band's snare 0.6–0.66 of its kick — a band above about
+    145 BPM can still come out at half tempo.
     """
     for _ in range(4):
         beats = _track(env, sr, bpm)
