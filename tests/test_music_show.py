@@ -246,3 +246,20 @@ def test_a_long_wait_for_the_beat_is_a_pause_not_a_creep():
     np.testing.assert_allclose(qs[-1], q[-1])
     ts, qs = sync.entry_to_beat(t, q, 0.6, rate)              # close: only slowed
     assert ts[-1] == pytest.approx(0.6) and np.all(np.abs(np.diff(qs[:, 0])) > 0)
+
+
+def test_song_grids_are_cached_on_disk_by_content(stage, tmp_path, monkeypatch):
+    root, truth = stage
+    monkeypatch.setenv("BREATHLESS_CACHE", str(tmp_path / "c2"))
+    grid, problem = sync.song_grid(root / "music" / "groove.wav")
+    assert problem is None and abs(grid.bpm - SONG_BPM) <= 0.1
+    files = list((tmp_path / "c2" / "beats").glob("*.json"))
+    assert len(files) == 1
+    sync._grids.clear()   # a new process: read back from the disk, the same grid
+    again, _ = sync.song_grid(root / "music" / "groove.wav")
+    np.testing.assert_allclose(again.beats, grid.beats, atol=1e-4)
+    none, why = sync.song_grid(root / "music" / "chord.wav")
+    assert none is None and "no beat found" in why
+    monkeypatch.setenv("BREATHLESS_CACHE", "/proc/no-such-place")   # unwritable: computed, not cached
+    sync._grids.clear()
+    assert sync.song_grid(root / "music" / "groove.wav")[0].bpm == pytest.approx(grid.bpm)

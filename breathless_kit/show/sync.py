@@ -106,40 +106,53 @@ def _digest(path: Path) -> str:
 
 def song_grid(path):
     """``(grid, problem)``: the song's :class:`~breathless_kit.music.BeatGrid` (None when it has no
-    beat) and the reason (None when it has one). Computed once per file content, kept on disk."""
+    beat) and the reason (None when it has one). Computed once per file content and kept on disk
+    (:func:`cache_folder`); without a usable cache folder it is computed again each process."""
     from ..errors import UserError
-    from ..music import BeatGrid, track_beats
+    from ..music import track_beats
 
     path = Path(path)
-    file = cache_folder() / f"{_digest(path)}.json"
-    key = str(file)
+    try:
+        file = cache_folder() / f"{_digest(path)}.json"
+    except (RuntimeError, OSError):   # no home folder, or the song cannot be read: no cache
+        file = None
+    key = str(file or path.resolve())
     if key in _grids:
         return _grids[key]
+    result = _read_grid(file, path) if file is not None else None
+    if result is None:
+        try:
+            result = (track_beats(path), None)
+        except UserError as e:
+            result = (None, str(e))
+        if file is not None:
+            _write_grid(file, result)
+    _grids[key] = result
+    return result
+
+
+def _read_grid(file: Path, path: Path):
+    from ..music import BeatGrid
+
     try:
         data = json.loads(file.read_text())
         if data.get("problem"):
-            result = (None, data["problem"])
-        else:
-            result = (BeatGrid(bpm=data["bpm"], beats=np.asarray(data["beats"], float), duration=data["duration"],
-                               segments=[(s["start"], s["bpm"]) for s in data["segments"]], source=str(path)), None)
-        _grids[key] = result
-        return result
+            return None, data["problem"]
+        return BeatGrid(bpm=data["bpm"], beats=np.asarray(data["beats"], float), duration=data["duration"],
+                        segments=[(s["start"], s["bpm"]) for s in data["segments"]], source=str(path)), None
     except (OSError, ValueError, KeyError, TypeError):
-        pass
-    try:
-        grid = track_beats(path)
-        result, data = (grid, None), grid.to_json()
-    except UserError as e:
-        result, data = (None, str(e)), {"problem": str(e)}
-    _grids[key] = result
+        return None
+
+
+def _write_grid(file: Path, result):
+    grid, problem = result
     try:
         file.parent.mkdir(parents=True, exist_ok=True)
         tmp = file.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(data))
+        tmp.write_text(json.dumps({"problem": problem} if grid is None else grid.to_json()))
         os.replace(tmp, file)
     except OSError:
         pass   # a read-only home: the grid is computed again next time
-    return result
 
 
 # --- sync:beat: arriving on a beat ----------------------------------------------------
