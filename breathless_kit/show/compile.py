@@ -10,7 +10,13 @@ hours lint in bounded memory. Every motif cue fades in from rest at its centre p
 out to rest there (:func:`fade_weight`, :data:`FADE` s), so cues join at rest and the
 runner can enter, hold or resume any cue through a rest-to-rest transition.
 
-Show-level checks (:func:`show_findings`): no song plays twice (an error), and a
+Music (:mod:`~breathless_kit.show.sync`): every song's beats are tracked (cached on disk);
+a cue whose motif counts in beats plays at its song's tempo unless the motif has
+``tempo_fixed: true``; ``sync:beat`` cues keep their song's beat grid for the runner; the
+summary lists each song's tempo.
+
+Show-level checks (:func:`show_findings`): no song plays twice (an error), ``sync:beat`` on
+a song without a beat (an error), a motif in beats on one (a warning), and a
 warning when more than :data:`RUN_LIMIT` high-energy or literal-labour cues run in a
 row (the performance alternated them). :func:`lint_sheet` is what ``breathless lint
 SHEET`` calls.
