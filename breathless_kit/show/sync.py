@@ -200,39 +200,55 @@ def entry_to_beat(t, q, duration: float, rate: float = 500.0, max_slowdown: floa
 
 # --- measuring: the motion's phase against the song's beats ---------------------------
 
-def fit_start(ts, q, body, guess: float, beat: float, step: float = 0.002) -> float:
+def fit_start(ts, q, body, guess: float, beat: float, span: float | None = None,
+              max_samples: int = 2000) -> float:
     """The song time at which the motion ``body`` (a function of its own time, shape (N, 6))
     started, fitted to commanded samples ``q`` (N, 6) sent at song times ``ts`` (N,).
 
-    Least squares over shifts within half a beat of ``guess``, coarse then fine, then a parabola
-    through the best three."""
+    Least squares over shifts within ``span`` s of ``guess`` (default: half a beat; a fit that ends
+    on the edge of a narrower span is searched again over half a beat): 10 ms steps, then 1 ms, then
+    0.1 ms, then a parabola through the best three. At most ``max_samples`` samples (evenly spaced)
+    and 64 shifts at a time are evaluated, so the cost stays bounded whatever the cue's length."""
     ts = np.asarray(ts, float)
     q = np.asarray(q, float)
+    if len(ts) > max_samples:
+        pick = np.linspace(0, len(ts) - 1, max_samples).round().astype(int)
+        ts, q = ts[pick], q[pick]
 
     def cost(shifts):
-        tau = (ts[None, :] - shifts[:, None]).ravel()
-        model = body(np.clip(tau, 0.0, None)).reshape(len(shifts), len(ts), 6)
-        return np.sum((model - q[None]) ** 2, axis=(1, 2))
+        out = []
+        for k in range(0, len(shifts), 64):
+            sh = shifts[k:k + 64]
+            tau = (ts[None, :] - sh[:, None]).ravel()
+            model = body(np.clip(tau, 0.0, None)).reshape(len(sh), len(ts), 6)
+            out.append(np.sum((model - q[None]) ** 2, axis=(1, 2)))
+        return np.concatenate(out)
 
-    centre, half = guess, beat / 2
-    for h in (step, step / 20):
+    half = beat / 2 if span is None else span
+    centre = guess
+    for h in (0.010, 0.001, 0.0001):
+        h = min(h, half / 2)
         shifts = centre + np.arange(-half, half + h / 2, h)
         c = cost(shifts)
         i = int(np.argmin(c))
+        if span is not None and h >= 0.001 and i in (0, len(c) - 1) and half < beat / 2:
+            return fit_start(ts, q, body, guess, beat)       # the edge: not a minimum, look wider
         centre, half = shifts[i], 2 * h
-    shifts = centre + np.array([-1.0, 0.0, 1.0]) * (step / 20)
-    c = cost(shifts)
+    h = 0.0001
+    c = cost(centre + np.array([-h, 0.0, h]))
     denom = c[0] - 2 * c[1] + c[2]
-    return float(centre + (0.5 * (c[0] - c[2]) / denom * (step / 20) if denom > 0 else 0.0))
+    return float(centre + (0.5 * (c[0] - c[2]) / denom * h if denom > 0 else 0.0))
 
 
-def beat_offsets(ts, q, body, guess: float, motion_bpm: float, song_beats, window: float = 4.0) -> dict:
+def beat_offsets(ts, q, body, guess: float, motion_bpm: float, song_beats, window: float = 4.0,
+                 max_windows: int = 40) -> dict:
     """Offsets (s) between the song's beats and the motion's matching phase, from what was commanded.
 
     ``ts`` (N,) song times the samples ``q`` (N, 6) were sent at; ``body`` the motion as a function of
     its own time; ``guess`` where it should have started; ``motion_bpm`` its own tempo. The start is
-    fitted in windows of ``window`` s (half overlapping); each song beat inside the commanded span is
-    compared with the nearest of start + k·(60/motion_bpm) of the window centred nearest to it.
+    fitted over the whole cue, then in windows of ``window`` s (half overlapping, at most
+    ``max_windows`` spread over the cue); each song beat inside the commanded span is compared with
+    the nearest of start + k·(60/motion_bpm) of the window centred nearest to it.
     Returns ``{"beats", "max_offset_s", "mean_offset_s", "start_s", "offsets_s"}``."""
     ts = np.asarray(ts, float)
     q = np.asarray(q, float)
@@ -240,18 +256,15 @@ def beat_offsets(ts, q, body, guess: float, motion_bpm: float, song_beats, windo
     song_beats = np.asarray(song_beats, float)
     if len(ts) < 10:
         return {"beats": 0, "max_offset_s": None, "mean_offset_s": None, "start_s": None, "offsets_s": []}
-    start = fit_start(ts[::5], q[::5], body, guess, beat)
+    start = fit_start(ts, q, body, guess, beat)
     window = max(window, 4 * beat)
     centres, starts = [], []
-    c = ts[0] + window / 2
-    while True:
+    n_windows = int(np.clip(np.ceil((ts[-1] - ts[0]) / (window / 2)), 1, max_windows))
+    for c in np.linspace(ts[0] + window / 2, max(ts[0] + window / 2, ts[-1] - window / 2), n_windows):
         sel = (ts >= c - window / 2) & (ts <= c + window / 2)
         if np.count_nonzero(sel) >= 10 and np.ptp(q[sel], axis=0).max() > 1e-4:
             centres.append(c)
-            starts.append(fit_start(ts[sel][::2], q[sel][::2], body, start, beat))
-        if c + window / 2 >= ts[-1]:
-            break
-        c += window / 2
+            starts.append(fit_start(ts[sel], q[sel], body, start, beat, span=0.02, max_samples=400))
     if not centres:
         centres, starts = [float(np.mean(ts))], [start]
     centres, starts = np.asarray(centres), np.asarray(starts)
