@@ -35,9 +35,13 @@ from .errors import UserError
 
 RATE = 22050          # librosa's usual analysis rate: enough for beats, half the memory of 44.1 kHz
 HOP = 128             # 5.8 ms frames
-MAX_SECONDS = 3600.0  # longest song analysed (bounded memory: 1 h at 22 050 Hz float32 is 318 MB)
+MAX_SECONDS = 1800.0  # longest song analysed: bounded memory (a 20-minute song peaks at about 300 MB)
 BPM_RANGE = (50.0, 210.0)
-MIN_PULSE = 4.0      # onset strength (mean rise in dB per mel band) a beat must reach
+N_FFT, N_MELS, F_MAX = 1024, 48, 1500.0   # the onset envelope: 46 ms frames, the kick-and-snare band
+TOP_DB = 80.0         # the onset envelope hears 80 dB below the song's peak (librosa's default)
+ONSET_DELAY = 0.010    # s: how late the envelope's peak (and so a tracked beat) is after a sharp onset,
+#                        at these frame settings (measured on the synthesised clicks and drums: 9–11 ms)
+PULSE_CONTRAST = 1.3  # beats must be this much stronger than the points halfway between them
 
 
 class NoBeatError(UserError):
@@ -71,20 +75,22 @@ class BeatGrid:
 def load_audio(path, sr: int | None = RATE) -> tuple[np.ndarray, int]:
     """``(y, sr)``: the song at ``path`` as mono float32, resampled to ``sr`` (None: the file's own rate).
 
-    Reads WAV, FLAC, OGG and the other formats libsndfile knows, block by block (memory stays the
+    Reads WAV, FLAC, OGG, MP3 and the other formats libsndfile knows, block by block (memory stays the
     size of the mono result). Raises :class:`UserError` naming the file when it is missing,
-    unreadable, empty or longer than an hour.
+    unreadable, empty or longer than :data:`MAX_SECONDS`.
     """
     import soundfile  # comes with librosa
 
     p = Path(path)
+    if p.is_dir():
+        raise UserError(f"{p}: a folder, not an audio file; give the path of a WAV (or FLAC, OGG, MP3) song")
     if not p.is_file():
-        raise UserError(f"{p}: no such audio file; give the path of a WAV (or FLAC/OGG) song")
+        raise UserError(f"{p}: no such audio file; give the path of a WAV (or FLAC, OGG, MP3) song")
     try:
         info = soundfile.info(str(p))
     except Exception as e:  # libsndfile's message says what is wrong with the file
         raise UserError(f"{p}: not a readable audio file ({str(e).strip() or type(e).__name__}); "
-                        "export it as WAV, FLAC or OGG") from None
+                        "export it as WAV, FLAC, OGG or MP3") from None
     if info.frames <= 0 or info.samplerate <= 0:
         raise UserError(f"{p}: the audio file holds no samples")
     if info.frames / info.samplerate > MAX_SECONDS:
@@ -96,24 +102,54 @@ def load_audio(path, sr: int | None = RATE) -> tuple[np.ndarray, int]:
         import soxr  # comes with librosa
 
         resampler = soxr.ResampleStream(info.samplerate, target, 1, dtype="float32", quality="HQ")
-    parts = []
+    y = np.zeros(int(np.ceil(info.frames * target / info.samplerate)) + 64, dtype=np.float32)
+    n = 0
+
+    def put(x):
+        nonlocal y, n
+        if n + len(x) > len(y):   # a resampler that gives a few more samples than the ratio says
+            y = np.concatenate([y, np.zeros(n + len(x) - len(y), np.float32)])
+        y[n:n + len(x)] = x
+        n += len(x)
+
     try:
         with soundfile.SoundFile(str(p)) as f:
             for block in f.blocks(blocksize=1 << 16, dtype="float32", always_2d=True):
                 mono = block.mean(axis=1, dtype=np.float32)
-                parts.append(resampler.resample_chunk(mono) if resampler else mono)
+                put(resampler.resample_chunk(mono) if resampler else mono)
             if resampler:
-                parts.append(resampler.resample_chunk(np.zeros(0, np.float32), last=True))
+                put(resampler.resample_chunk(np.zeros(0, np.float32), last=True))
     except RuntimeError as e:
         raise UserError(f"{p}: the audio could not be decoded ({e}); export it again as WAV") from None
-    y = np.concatenate(parts).astype(np.float32, copy=False) if parts else np.zeros(0, np.float32)
-    return y, target
+    return y[:n], target   # a view: no second copy of the song
 
 
-def _onset_envelope(y: np.ndarray, sr: int) -> np.ndarray:
+def _onset_envelope(y: np.ndarray, sr: int, chunk: int = 8192) -> np.ndarray:
+    """librosa's onset strength below 1.5 kHz (48 mel bands, 1024-sample frames at :data:`HOP`).
+
+    The same numbers as ``librosa.onset.onset_strength(y=y, …)``, but the mel spectrogram is
+    computed ``chunk`` frames at a time (each chunk reads exactly the samples its frames cover,
+    zeros beyond the ends, as librosa's centred frames do) and turned into dB with the whole
+    song's peak: memory stays a few tens of MB whatever the song's length (the full STFT of a
+    30-minute song would be 1.3 GB)."""
     import librosa
 
-    return librosa.onset.onset_strength(y=y, sr=sr, hop_length=HOP, n_fft=1024, n_mels=48, fmax=1500.0)
+    pad = N_FFT // 2
+    n_frames = 1 + len(y) // HOP
+    parts = []
+    for f0 in range(0, n_frames, chunk):
+        f1 = min(n_frames, f0 + chunk)
+        a, z = f0 * HOP - pad, (f1 - 1) * HOP + pad     # the samples frames f0 … f1-1 span
+        seg = np.zeros(z - a, dtype=np.float32)
+        lo, hi = max(a, 0), min(z, len(y))
+        if hi > lo:
+            seg[lo - a:hi - a] = y[lo:hi]
+        mel = librosa.feature.melspectrogram(y=seg, sr=sr, n_fft=N_FFT, hop_length=HOP, center=False,
+                                             n_mels=N_MELS, fmax=F_MAX)
+        parts.append(10.0 * np.log10(np.maximum(mel, 1e-10)).astype(np.float32))
+    db = np.concatenate(parts, axis=1)
+    db = np.maximum(db, db.max() - TOP_DB)   # as librosa's power_to_db(top_db=…), over the whole song
+    return librosa.onset.onset_strength(S=db, sr=sr, n_fft=N_FFT, hop_length=HOP)
 
 
 def _autocorrelation(env: np.ndarray, sr: int) -> np.ndarray:
@@ -160,13 +196,16 @@ def _track(env: np.ndarray, sr: int, bpm) -> np.ndarray:
     return librosa.frames_to_time(frames, sr=sr, hop_length=HOP)
 
 
-def _metrical_level(env: np.ndarray, sr: int, bpm: float, up: float = 0.75, down: float = 0.6) -> float:
+def _metrical_level(env: np.ndarray, sr: int, bpm: float, up: float = 0.58, down: float = 0.5) -> float:
     """Move ``bpm`` up or down by octaves (and up by three) to the level the strong onsets mark.
 
-    Up: when the points between the tracked beats are as strong as the beats (≥ ``level`` of
-    them), they are beats too (a 180 BPM click tracked at 90). Down: when every other beat is
-    much weaker than its neighbours, the weak ones are subdivisions (hi-hats on eighth notes
-    tracked as beats). Stays within :data:`BPM_RANGE`.
+    Up: when the points between the tracked beats (halves, or thirds) are nearly as strong as the
+    beats (≥ ``up`` of their median strength), they are beats too (a 180 BPM click tracked at 90;
+    a band's snare between its kicks). Down: when every other beat is much weaker than its
+    neighbours (< ``down``), the weak ones are subdivisions (hi-hats on eighth notes tracked as
+    beats). Stays within :data:`BPM_RANGE`. Measured on the synthesised rhythms: hats between
+    beats reach 0.55 of the beats, a band's snare 0.6–0.66 of its kick — a band above about
+    145 BPM can still come out at half tempo.
     """
     for _ in range(4):
         beats = _track(env, sr, bpm)
@@ -198,7 +237,8 @@ def _refine(y: np.ndarray, sr: int, beats: np.ndarray, reach: float = 0.025) -> 
     n = len(y) // step
     if n < 3:
         return beats
-    energy = np.sqrt(np.mean(y[: n * step].astype(np.float64).reshape(n, step) ** 2, axis=1))
+    blocks = y[: n * step].reshape(n, step)
+    energy = np.sqrt(np.einsum("ij,ij->i", blocks, blocks) / step)   # no float64 copy of the song
     kernel = np.hanning(5)
     env = np.log1p(1000.0 * np.convolve(energy, kernel / kernel.sum(), mode="same"))
     rise = np.diff(env, prepend=env[0])
@@ -213,7 +253,8 @@ def _refine(y: np.ndarray, sr: int, beats: np.ndarray, reach: float = 0.025) -> 
         i = a + int(np.argmax(rise[a:z]))
         if rise[i] > floor:
             # the onset is where the rise starts: step back to the foot of the slope
-            while i > a and rise[i - 1] > 0.25 * rise[i]:
+            peak, foot = i, max(a, i - int(round(0.005 * sr / step)))   # the foot: at most 5 ms back
+            while i > foot and rise[i - 1] > 0.25 * rise[peak]:
                 i -= 1
             out[k] = i * step / sr
     return out
@@ -282,6 +323,22 @@ def _segments(beats: np.ndarray, tol: float = 0.04) -> list[tuple[float, float]]
     return out
 
 
+def _tempogram_chunks(env: np.ndarray, sr: int, hop: int, win: int, chunk: int = 4096,
+                      lags: slice = slice(None)) -> np.ndarray:
+    """librosa's tempogram of ``env`` (rows ``lags`` of it, float32), computed ``chunk`` columns at a
+    time, each with ``win`` frames of context on both sides, so every column kept is the one the
+    whole-envelope call gives."""
+    import librosa
+
+    out = []
+    for c0 in range(0, len(env), chunk):
+        c1 = min(len(env), c0 + chunk)
+        a, z = max(0, c0 - win), min(len(env), c1 + win)
+        tg = librosa.feature.tempogram(onset_envelope=env[a:z], sr=sr, hop_length=hop, win_length=win)
+        out.append(tg[lags, c0 - a:c1 - a].astype(np.float32))
+    return np.concatenate(out, axis=1)
+
+
 def _tempo_sections(env: np.ndarray, sr: int, window: float = 4.0, threshold: float = 0.7):
     """Frame ranges ``[(a, z), ...]`` of steady tempo: cut where the 4 s tempogram before a frame
     differs from the one after it (cosine similarity under ``threshold``); no section under 3 s."""
@@ -290,11 +347,10 @@ def _tempo_sections(env: np.ndarray, sr: int, window: float = 4.0, threshold: fl
     k = 4   # at a quarter of the frame rate (23 ms): enough to see a tempo change, 4 × less work
     env4 = env[: len(env) // k * k].reshape(-1, k).max(axis=1)
     hop4 = HOP * k
-    local = librosa.feature.tempogram(onset_envelope=env4, sr=sr, hop_length=hop4,
-                                      win_length=int(round(window * sr / hop4)))
+    win = int(round(window * sr / hop4))
     lag_max = int(60.0 * sr / hop4 / BPM_RANGE[0] * 2.2)
-    col = local[1:lag_max]
-    col = col / (np.linalg.norm(col, axis=0, keepdims=True) + 1e-12)
+    col = _tempogram_chunks(env4, sr, hop4, win, lags=slice(1, lag_max))
+    col /= np.linalg.norm(col, axis=0, keepdims=True) + 1e-12
     half = int(window / 2 * sr / hop4)
     n = col.shape[1]
     cuts = []
@@ -346,7 +402,7 @@ def _stitch(parts: list[np.ndarray]) -> np.ndarray:
 
 
 def track_beats(song) -> BeatGrid:
-    """The beat grid of ``song``: a path (WAV/FLAC/OGG) or ``(y, sr)`` (mono float samples).
+    """The beat grid of ``song``: a path (WAV/FLAC/OGG/MP3) or ``(y, sr)`` (mono float samples).
 
     Raises :class:`NoBeatError` (a :class:`UserError`) when there is no beat to find (silence,
     a held chord, under 2 s of audio).
@@ -381,13 +437,14 @@ def track_beats(song) -> BeatGrid:
     beats = _stitch(parts)
     if len(beats) < 3:
         raise NoBeatError(f"{no_beat}: fewer than 3 beats); give it a song with a pulse")
-    # a pulse is onsets that stand out: at least MIN_PULSE (the envelope is a mean rise in dB per
-    # band, so the gain of the file does not matter) and three times the envelope's median
+    # a pulse is beats that stand out: stronger than the points between them (a held chord's ripple
+    # is as strong between its "beats" as on them) and than the envelope's typical value
     s = np.median(_strength(env, beats, sr))
-    if s < MIN_PULSE or s < 3.0 * np.median(env):
-        raise NoBeatError(f"{no_beat}: nothing rises above the sound more than {s:.1f} dB); "
+    between = np.median(_strength(env, (beats[1:] + beats[:-1]) / 2, sr))
+    if s < PULSE_CONTRAST * between or s < 3.0 * np.median(env) or s <= 0:
+        raise NoBeatError(f"{no_beat}: no onsets stand out as a pulse); "
                           "give it a song with a pulse, or drop sync:beat / beats")
-    beats = _refine(y, sr, beats)
+    beats = _refine(y, sr, beats - ONSET_DELAY)
     beats = np.unique(np.round(beats, 4))
     segs = _segments(beats)
     if not segs:

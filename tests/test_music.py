@@ -4,7 +4,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import wave
 
 import numpy as np
 import pytest
@@ -83,12 +82,7 @@ def test_load_audio_reads_a_stereo_44k_file_as_mono_22k(tmp_path):
     rate = 44100
     t = np.arange(int(1.5 * rate)) / rate
     left, right = 0.5 * np.sin(2 * np.pi * 220 * t), 0.25 * np.sin(2 * np.pi * 220 * t)
-    path = tmp_path / "stereo.wav"
-    with wave.open(str(path), "wb") as w:
-        w.setnchannels(2)
-        w.setsampwidth(2)
-        w.setframerate(rate)
-        w.writeframes((np.column_stack([left, right]) * 32767).round().astype("<i2").tobytes())
+    path = write_wav(tmp_path / "stereo.wav", np.column_stack([left, right]), rate)
     y, sr = load_audio(path)
     assert sr == 22050 and y.dtype == np.float32 and y.ndim == 1
     assert abs(len(y) - 1.5 * 22050) <= 2
@@ -104,9 +98,14 @@ def test_bad_files_are_user_errors_naming_the_file(tmp_path):
     (tmp_path / "text.wav").write_text("not audio")
     with pytest.raises(UserError, match=r"text\.wav: not a readable audio file"):
         load_audio(tmp_path / "text.wav")
-    write_wav(tmp_path / "empty.wav", np.zeros(0))
+    write_wav(tmp_path / "empty.wav", np.zeros(0), RATE)
     with pytest.raises(UserError, match="no samples"):
         load_audio(tmp_path / "empty.wav")
+    write_wav(tmp_path / "long.wav", np.zeros(31 * 60 * 100), 100)   # 31 minutes at 100 Hz: a small file
+    with pytest.raises(UserError, match=r"long\.wav: 31 minutes of audio; songs up to 30 minutes"):
+        load_audio(tmp_path / "long.wav")
+    with pytest.raises(UserError, match="a folder, not an audio file"):
+        load_audio(tmp_path)
 
 
 def test_tempo_cli_json_and_text(tmp_path, capsys):
@@ -134,7 +133,7 @@ def test_tempo_cli_bad_input_exits_2_without_traceback(tmp_path, make, capsys):
     if make == "garbage":
         path.write_bytes(b"RIFF\x00\x00garbage")
     elif make == "silent":
-        write_wav(path, np.zeros(RATE * 3))
+        write_wav(path, np.zeros(RATE * 3), RATE)
     assert main(["tempo", str(path)]) == 2
     err = capsys.readouterr().err
     assert "x.wav" in err and "Traceback" not in err
@@ -156,3 +155,45 @@ def test_a_long_steady_song_does_not_drift():
     grid = track_beats((y, RATE))
     _assert_on_beats(grid, truth, tol=0.005)
     assert abs(grid.bpm - 113) <= 0.05
+
+
+def test_chunked_analysis_equals_librosa_on_the_whole_song():
+    # bounded memory: the envelope and the tempogram are computed in chunks; the numbers are librosa's
+    import librosa
+
+    from breathless_kit import music
+
+    y, _ = synth_rhythm(113, 12.0, "drums")
+    whole = librosa.onset.onset_strength(y=y, sr=RATE, hop_length=music.HOP, n_fft=music.N_FFT,
+                                         n_mels=music.N_MELS, fmax=music.F_MAX)
+    env = music._onset_envelope(y, RATE, chunk=333)
+    np.testing.assert_allclose(env, whole, rtol=1e-5, atol=1e-4)
+    tg = librosa.feature.tempogram(onset_envelope=env, sr=RATE, hop_length=music.HOP, win_length=200)
+    np.testing.assert_allclose(music._tempogram_chunks(env, RATE, music.HOP, 200, chunk=250), tg, atol=1e-6)
+
+
+@pytest.mark.parametrize("fmt", ["FLAC", "OGG", "MP3"])
+def test_the_sheet_formats_decode_to_the_same_beats(tmp_path, fmt):
+    import soundfile
+
+    y, truth = synth_rhythm(124, 6.0, "drums")
+    path = tmp_path / f"song.{fmt.lower()}"
+    soundfile.write(str(path), y, RATE, format=fmt)
+    grid = track_beats(path)
+    assert abs(grid.bpm - 124) <= 1.0
+    _assert_on_beats(grid, truth)
+
+
+@pytest.mark.parametrize("bpm", [66, 100, 128])
+def test_a_band_drums_bass_chord_and_noise(bpm):
+    # the drums under a plucked bass, a held chord and noise: the onsets no longer stand alone
+    y, truth = synth_rhythm(bpm, 10.0, "band", seed=1)
+    grid = track_beats((y, RATE))
+    assert abs(grid.bpm - bpm) <= 1.0
+    _assert_on_beats(grid, truth)
+
+
+def test_noise_alone_has_no_beat():
+    noise = 0.3 * np.random.default_rng(3).standard_normal(RATE * 6).astype(np.float32)
+    with pytest.raises(NoBeatError, match="no beat found"):
+        track_beats((noise, RATE))

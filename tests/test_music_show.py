@@ -212,3 +212,54 @@ def test_rehearsal_report_gives_the_largest_beat_offset(stage, tmp_path):
     assert [c["label"] for c in rep["beat_sync"]] == ["Groove"]
     assert rep["beat_sync_max_offset_ms"] is not None and rep["beat_sync_max_offset_ms"] < 3.0
     assert rep["summary"]["songs"][0]["bpm"] == pytest.approx(SONG_BPM, abs=0.1)
+
+
+def test_retempo_uses_a_motifs_own_hook_for_beat_keys():
+    # the contract keyframe / path motifs follow: uses_beats, tempo, and with_tempo(bpm)
+    import dataclasses
+
+    @dataclasses.dataclass(frozen=True)
+    class Keyed:
+        tempo: float
+        duration: float
+        uses_beats: bool = True
+        tempo_fixed: bool = False
+
+        def with_tempo(self, bpm):
+            return dataclasses.replace(self, tempo=bpm, duration=self.duration * self.tempo / bpm)
+
+    m = Keyed(tempo=120.0, duration=10.0)
+    assert sync.follows_song(m) and not sync.follows_song(dataclasses.replace(m, tempo_fixed=True))
+    out = sync.retempo(m, 90.0)
+    assert out.tempo == 90.0
+    assert out.duration == pytest.approx(round(10.0 * 120 / 90 / (60 / 90)) * 60 / 90)   # whole beats at 90
+
+
+def test_a_long_wait_for_the_beat_is_a_pause_not_a_creep():
+    rate = 500.0
+    t = np.arange(251) / rate                                # 0.5 s of transition
+    q = np.outer(t / t[-1], np.full(6, 0.2))
+    ts, qs = sync.entry_to_beat(t, q, 3.0, rate)              # the beat is 3 s away
+    assert ts[-1] == pytest.approx(3.0) and len(ts) == 1501
+    moving = np.flatnonzero(np.abs(np.diff(qs[:, 0])) > 0)
+    assert (moving[-1] + 1) / rate == pytest.approx(0.75)   # slowed 1.5×, then still
+    np.testing.assert_allclose(qs[-1], q[-1])
+    ts, qs = sync.entry_to_beat(t, q, 0.6, rate)              # close: only slowed
+    assert ts[-1] == pytest.approx(0.6) and np.all(np.abs(np.diff(qs[:, 0])) > 0)
+
+
+def test_song_grids_are_cached_on_disk_by_content(stage, tmp_path, monkeypatch):
+    root, truth = stage
+    monkeypatch.setenv("BREATHLESS_CACHE", str(tmp_path / "c2"))
+    grid, problem = sync.song_grid(root / "music" / "groove.wav")
+    assert problem is None and abs(grid.bpm - SONG_BPM) <= 0.1
+    files = list((tmp_path / "c2" / "beats").glob("*.json"))
+    assert len(files) == 1
+    sync._grids.clear()   # a new process: read back from the disk, the same grid
+    again, _ = sync.song_grid(root / "music" / "groove.wav")
+    np.testing.assert_allclose(again.beats, grid.beats, atol=1e-4)
+    none, why = sync.song_grid(root / "music" / "chord.wav")
+    assert none is None and "no beat found" in why
+    monkeypatch.setenv("BREATHLESS_CACHE", "/proc/no-such-place")   # unwritable: computed, not cached
+    sync._grids.clear()
+    assert sync.song_grid(root / "music" / "groove.wav")[0].bpm == pytest.approx(grid.bpm)

@@ -9,6 +9,7 @@ import json
 from pathlib import Path
 
 from ..errors import UserError
+from .sync import song_lines
 
 
 def register(sub):
@@ -103,6 +104,8 @@ def _cmd_show(args) -> int:
         state.unlink(missing_ok=True)
     s = show.summary()
     print(f"{args.sheet}: {s['cues']} cues, {s['total']} planned, {s['breaks']} break(s); state {state}")
+    for line in song_lines(s):   # each song's tempo (show/sync.py)
+        print(line)
     for m in s.get("music_outside", []):
         print(f"  music outside the sheet's folder: {m}")
     options = {"realtime": not args.fast} if args.robot.strip().lower() == "sim" else {}
@@ -180,6 +183,8 @@ def lint_sheet_cli(path, profile="stage", as_json=False) -> int:
     else:
         s = report.summary
         print(f"{path}: {s['cues']} cues, {s['total']} ({s['total_s']:.0f} s), {s['breaks']} break(s)")
+        for line in song_lines(s):   # each song's tempo (show/sync.py)
+            print(line)
         for m in s.get("music_outside", []):
             print(f"{path}: music outside the sheet's folder: {m}")
         for line in report.lines():

@@ -7,8 +7,8 @@
   whole beats, so a cue that repeats the motif stays on the grid.
 - **sync:beat** (:class:`BeatSync`, used by the runner): the motion starts on the first beat
   after GO that the entry transition can reach; the transition is planned, then slowed
-  (time-scaled, so every limit it met still holds) to arrive on that beat
-  (:func:`arrival`, :func:`stretch`).
+  (time-scaled by up to 1.5×, so every limit it met still holds) and held at its end to
+  arrive on that beat (:func:`arrival`, :func:`stretch`, :func:`entry_to_beat`).
 - **The measured offset** (:func:`beat_offsets`): from the samples actually commanded during
   the cue's body and the controller clock they were sent on, the time at which the
   motion really started is fitted window by window; the largest distance between a beat of
@@ -42,21 +42,26 @@ def uses_beats(motif) -> bool:
         return False
     if getattr(motif, "uses_beats", False):
         return True
-    return any(t.beats is not None for m in motif.joints.values() for t in m.terms)
+    return any(t.beats is not None for m in getattr(motif, "joints", {}).values() for t in m.terms)
 
 
 def retempo(motif, bpm: float):
     """``motif`` played at ``bpm``: its beat-timed parts rescaled, the rest untouched.
 
     Sinusoid terms given in beats get ``freq × bpm / tempo``; a motif with its own
-    ``with_tempo(bpm)`` (keyframes with ``beat:`` keys) does it itself. The duration is rounded
-    to a whole number of beats (at least one)."""
+    ``with_tempo(bpm)`` (keyframes with ``beat:`` keys) does it itself (its times scale). The duration
+    is rounded to a whole number of beats (at least one)."""
     hook = getattr(motif, "with_tempo", None)
     beat = 60.0 / bpm
-    duration = max(1, round(motif.duration / beat)) * beat
-    if callable(hook):
+
+    def whole_beats(seconds):
+        return max(1, round(seconds / beat)) * beat
+
+    if callable(hook):   # its times scale with the tempo: round the result
         out = hook(bpm)
+        duration = whole_beats(out.duration)
         return dataclasses.replace(out, duration=duration) if abs(out.duration - duration) > 1e-9 else out
+    duration = whole_beats(motif.duration)   # sinusoids: the same length, other frequencies
     k = bpm / motif.tempo
     joints = {j: dataclasses.replace(m, terms=tuple(dataclasses.replace(t, freq=t.freq * k) if t.beats is not None
                                                       else t for t in m.terms))
@@ -101,40 +106,53 @@ def _digest(path: Path) -> str:
 
 def song_grid(path):
     """``(grid, problem)``: the song's :class:`~breathless_kit.music.BeatGrid` (None when it has no
-    beat) and the reason (None when it has one). Computed once per file content, kept on disk."""
+    beat) and the reason (None when it has one). Computed once per file content and kept on disk
+    (:func:`cache_folder`); without a usable cache folder it is computed again each process."""
     from ..errors import UserError
-    from ..music import BeatGrid, track_beats
+    from ..music import track_beats
 
     path = Path(path)
-    file = cache_folder() / f"{_digest(path)}.json"
-    key = str(file)
+    try:
+        file = cache_folder() / f"{_digest(path)}.json"
+    except (RuntimeError, OSError):   # no home folder, or the song cannot be read: no cache
+        file = None
+    key = str(file or path.resolve())
     if key in _grids:
         return _grids[key]
+    result = _read_grid(file, path) if file is not None else None
+    if result is None:
+        try:
+            result = (track_beats(path), None)
+        except UserError as e:
+            result = (None, str(e))
+        if file is not None:
+            _write_grid(file, result)
+    _grids[key] = result
+    return result
+
+
+def _read_grid(file: Path, path: Path):
+    from ..music import BeatGrid
+
     try:
         data = json.loads(file.read_text())
         if data.get("problem"):
-            result = (None, data["problem"])
-        else:
-            result = (BeatGrid(bpm=data["bpm"], beats=np.asarray(data["beats"], float), duration=data["duration"],
-                               segments=[(s["start"], s["bpm"]) for s in data["segments"]], source=str(path)), None)
-        _grids[key] = result
-        return result
+            return None, data["problem"]
+        return BeatGrid(bpm=data["bpm"], beats=np.asarray(data["beats"], float), duration=data["duration"],
+                        segments=[(s["start"], s["bpm"]) for s in data["segments"]], source=str(path)), None
     except (OSError, ValueError, KeyError, TypeError):
-        pass
-    try:
-        grid = track_beats(path)
-        result, data = (grid, None), grid.to_json()
-    except UserError as e:
-        result, data = (None, str(e)), {"problem": str(e)}
-    _grids[key] = result
+        return None
+
+
+def _write_grid(file: Path, result):
+    grid, problem = result
     try:
         file.parent.mkdir(parents=True, exist_ok=True)
         tmp = file.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(data))
+        tmp.write_text(json.dumps({"problem": problem} if grid is None else grid.to_json()))
         os.replace(tmp, file)
     except OSError:
         pass   # a read-only home: the grid is computed again next time
-    return result
 
 
 # --- sync:beat: arriving on a beat ----------------------------------------------------
@@ -167,41 +185,70 @@ def stretch(t, q, duration: float, rate: float = 500.0):
     return tn, np.column_stack([np.interp(src, t, q[:, j]) for j in range(6)])
 
 
+def entry_to_beat(t, q, duration: float, rate: float = 500.0, max_slowdown: float = 1.5):
+    """The entry ``(t, q)`` made to last ``duration`` s: the transition slowed by up to ``max_slowdown``,
+    then held still at its end for the rest (a long wait for the first beat is a pause, not a creep)."""
+    t = np.asarray(t, dtype=float)
+    moving = float(t[-1]) if len(t) > 1 else 0.0
+    ts, qs = stretch(t, q, min(duration, moving * max_slowdown) if moving > 0 else 0.0, rate)
+    n_total = int(round(duration * rate))
+    if n_total + 1 > len(ts):
+        ts = np.arange(n_total + 1) / rate
+        qs = np.vstack([qs, np.repeat(qs[-1:], n_total + 1 - len(qs), axis=0)])
+    return ts, qs
+
+
 # --- measuring: the motion's phase against the song's beats ---------------------------
 
-def fit_start(ts, q, body, guess: float, beat: float, step: float = 0.002) -> float:
+def fit_start(ts, q, body, guess: float, beat: float, span: float | None = None,
+              max_samples: int = 2000) -> float:
     """The song time at which the motion ``body`` (a function of its own time, shape (N, 6))
     started, fitted to commanded samples ``q`` (N, 6) sent at song times ``ts`` (N,).
 
-    Least squares over shifts within half a beat of ``guess``, coarse then fine, then a parabola
-    through the best three."""
+    Least squares over shifts within ``span`` s of ``guess`` (default: half a beat; a fit that ends
+    on the edge of a narrower span is searched again over half a beat): 10 ms steps, then 1 ms, then
+    0.1 ms, then a parabola through the best three. At most ``max_samples`` samples (evenly spaced)
+    and 64 shifts at a time are evaluated, so the cost stays bounded whatever the cue's length."""
     ts = np.asarray(ts, float)
     q = np.asarray(q, float)
+    if len(ts) > max_samples:
+        pick = np.linspace(0, len(ts) - 1, max_samples).round().astype(int)
+        ts, q = ts[pick], q[pick]
 
     def cost(shifts):
-        tau = (ts[None, :] - shifts[:, None]).ravel()
-        model = body(np.clip(tau, 0.0, None)).reshape(len(shifts), len(ts), 6)
-        return np.sum((model - q[None]) ** 2, axis=(1, 2))
+        out = []
+        for k in range(0, len(shifts), 64):
+            sh = shifts[k:k + 64]
+            tau = (ts[None, :] - sh[:, None]).ravel()
+            model = body(np.clip(tau, 0.0, None)).reshape(len(sh), len(ts), 6)
+            out.append(np.sum((model - q[None]) ** 2, axis=(1, 2)))
+        return np.concatenate(out)
 
-    centre, half = guess, beat / 2
-    for h in (step, step / 20):
+    half = beat / 2 if span is None else span
+    centre = guess
+    for h in (0.010, 0.001, 0.0001):
+        h = min(h, half / 2)
         shifts = centre + np.arange(-half, half + h / 2, h)
         c = cost(shifts)
         i = int(np.argmin(c))
+        if span is not None and h >= 0.001 and i in (0, len(c) - 1) and half < beat / 2:
+            return fit_start(ts, q, body, guess, beat)       # the edge: not a minimum, look wider
         centre, half = shifts[i], 2 * h
-    shifts = centre + np.array([-1.0, 0.0, 1.0]) * (step / 20)
-    c = cost(shifts)
+    h = 0.0001
+    c = cost(centre + np.array([-h, 0.0, h]))
     denom = c[0] - 2 * c[1] + c[2]
-    return float(centre + (0.5 * (c[0] - c[2]) / denom * (step / 20) if denom > 0 else 0.0))
+    return float(centre + (0.5 * (c[0] - c[2]) / denom * h if denom > 0 else 0.0))
 
 
-def beat_offsets(ts, q, body, guess: float, motion_bpm: float, song_beats, window: float = 4.0) -> dict:
+def beat_offsets(ts, q, body, guess: float, motion_bpm: float, song_beats, window: float = 4.0,
+                 max_windows: int = 40) -> dict:
     """Offsets (s) between the song's beats and the motion's matching phase, from what was commanded.
 
     ``ts`` (N,) song times the samples ``q`` (N, 6) were sent at; ``body`` the motion as a function of
     its own time; ``guess`` where it should have started; ``motion_bpm`` its own tempo. The start is
-    fitted in windows of ``window`` s (half overlapping); each song beat inside the commanded span is
-    compared with the nearest of start + k·(60/motion_bpm) of the window centred nearest to it.
+    fitted over the whole cue, then in windows of ``window`` s (half overlapping, at most
+    ``max_windows`` spread over the cue); each song beat inside the commanded span is compared with
+    the nearest of start + k·(60/motion_bpm) of the window centred nearest to it.
     Returns ``{"beats", "max_offset_s", "mean_offset_s", "start_s", "offsets_s"}``."""
     ts = np.asarray(ts, float)
     q = np.asarray(q, float)
@@ -209,18 +256,15 @@ def beat_offsets(ts, q, body, guess: float, motion_bpm: float, song_beats, windo
     song_beats = np.asarray(song_beats, float)
     if len(ts) < 10:
         return {"beats": 0, "max_offset_s": None, "mean_offset_s": None, "start_s": None, "offsets_s": []}
-    start = fit_start(ts[::5], q[::5], body, guess, beat)
+    start = fit_start(ts, q, body, guess, beat)
     window = max(window, 4 * beat)
     centres, starts = [], []
-    c = ts[0] + window / 2
-    while True:
+    n_windows = int(np.clip(np.ceil((ts[-1] - ts[0]) / (window / 2)), 1, max_windows))
+    for c in np.linspace(ts[0] + window / 2, max(ts[0] + window / 2, ts[-1] - window / 2), n_windows):
         sel = (ts >= c - window / 2) & (ts <= c + window / 2)
         if np.count_nonzero(sel) >= 10 and np.ptp(q[sel], axis=0).max() > 1e-4:
             centres.append(c)
-            starts.append(fit_start(ts[sel][::2], q[sel][::2], body, start, beat))
-        if c + window / 2 >= ts[-1]:
-            break
-        c += window / 2
+            starts.append(fit_start(ts[sel], q[sel], body, start, beat, span=0.02, max_samples=400))
     if not centres:
         centres, starts = [float(np.mean(ts))], [start]
     centres, starts = np.asarray(centres), np.asarray(starts)
@@ -240,26 +284,32 @@ class BeatSync:
 
     The runner calls it at three points: created just after the cue's music started,
     :meth:`entry` instead of ``robot.move_to`` and :meth:`finish` after the body; while active,
-    the runner's streams hand it what they sent (``runner.beat_probe``)."""
+    the cue player's streams hand it what they sent (``player.beat_probe``, called from
+    ``_played``). It uses of the runner only ``state.show_time``, ``robot``, ``log``, ``show``,
+    ``profile``, ``interrupt``, ``_check_commands`` and its clock (``clock.tick()`` or ``_tick()``);
+    the cue player is ``runner.player`` when there is one, else the runner itself."""
 
     def __init__(self, runner, plan, fresh_start: bool):
         self.runner, self.plan = runner, plan
+        self.player = getattr(runner, "player", runner)
+        clock = getattr(runner, "clock", None)
+        self._tick = clock.tick if hasattr(clock, "tick") else runner._tick
         self.grid = getattr(plan, "beat_grid", None)
         self.active = bool(fresh_start and self.grid is not None and wants_sync(plan.cue))
         self.samples: list = []
         self.planned = None
-        runner.beat_probe = self.record if self.active else None   # a faulted attempt's probe is dropped too
+        self.player.beat_probe = self.record if self.active else None   # a faulted attempt's probe goes too
         if not self.active:
             return
-        runner._tick()
-        delay = getattr(runner, "_audio_delay_s", 0.0) if plan.cue.music is not None else 0.0
+        self._tick()
+        delay = getattr(self.player, "_audio_delay_s", 0.0) if plan.cue.music is not None else 0.0
         self.song_t0 = runner.state.show_time + float(delay or 0.0)
 
     def __bool__(self):
         return self.active
 
     def song_now(self) -> float:
-        self.runner._tick()
+        self._tick()
         return self.runner.state.show_time - self.song_t0
 
     def entry(self, target):
@@ -280,16 +330,19 @@ class BeatSync:
             r.log.write("beat_sync", cue=self.plan.cue.index, synced=False,
                         message="no beat left in the song after the transition; started without sync")
             self.active = False
-            r.beat_probe = None
+            self.player.beat_probe = None
             return robot.move_to(target)
         beat, duration = found
         self.planned = beat
-        ts, qs = stretch(t, q, duration, rate)
+        ts, qs = entry_to_beat(t, q, duration, rate)
         r.log.write("beat_entry", cue=self.plan.cue.index, song_time=round(now, 4), beat=round(beat, 4),
                     transition_s=round(float(t[-1]), 4), entry_s=round(duration, 4))
         if len(ts) < 2:
             return robot.move_to(target)
-        return robot.play(ts, qs, stop=r.interrupt)
+        stats = robot.play(ts, qs, stop=r.interrupt)
+        if stats.stopped_early:   # an operator command during the entry: the runner handles it
+            r._check_commands()
+        return stats
 
     def record(self, t0_show, t, offset, stats):
         """A body stream ended: keep the samples it sent and the song times they went out at."""
@@ -306,7 +359,7 @@ class BeatSync:
         r = self.runner
         if not self.active:
             return None
-        r.beat_probe = None
+        self.player.beat_probe = None
         self.active = False
         cue = self.plan.cue
         m = cue.material.loaded
@@ -335,3 +388,14 @@ def sync_report(events) -> list:
     return [{k: e.get(k) for k in ("cue", "label", "song", "song_bpm", "motion_bpm", "beats", "max_offset_ms",
                                    "mean_offset_ms")}
             for e in events if e.get("event") == "beat_sync" and e.get("synced")]
+
+
+def song_lines(summary: dict) -> list:
+    """The summary's songs as one line for the terminal: ``songs: 01_alarm.wav 96.0 BPM, … (no beat: …)``."""
+    songs = summary.get("songs") or []
+    if not songs:
+        return []
+    parts = [f"cue {s['cue']} {s['file']} " + (f"{s['bpm']:.1f} BPM" if s["bpm"] is not None else "no beat")
+             + (f" ({s['tempo_changes']} tempo change(s))" if s.get("tempo_changes") else "") for s in songs]
+    return ["songs: " + ", ".join(parts)]
+
