@@ -33,7 +33,7 @@ def emu():
 
 @pytest.fixture(scope="module")
 def robot(emu):
-    r = connect(f"ur:{emu.host}")
+    r = connect(f"ur:{emu.host}", process=False)    # the backend itself (the driver process: test_robot_driver)
     yield r
     r.close()
 
@@ -42,7 +42,7 @@ def robot(emu):
 def fresh():
     """A robot on its own emulator, for tests that inject faults."""
     with start_emulator("127.0.0.52") as handle:
-        r = connect(f"ur:{handle.host}")
+        r = connect(f"ur:{handle.host}", process=False)
         yield handle, r
         r.close()
 

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from breathless_kit.robot import connect
-from breathless_kit.robot.sim import SimRobot
+from breathless_kit.robot.sim import SimDancer, SimRobot
 from breathless_kit.show.compile import compile_show
-from breathless_kit.show.rehearse import SimDancer, fault_times, parse_faults, rehearse
+from breathless_kit.show.rehearse import fault_times, parse_faults, rehearse
 from breathless_kit.show.runner import Runner, reentry
 from breathless_kit.show.state import ShowState, load_state, read_log, save_state
 
@@ -32,8 +32,8 @@ def events(log, name):
 
 def test_faults_recovered_in_process(short, tmp_path):
     faults = [(12.0, "protective_stop"), (35.0, "disconnect"), (60.0, "timeout"), (75.0, "protective_stop")]
-    r = Runner(short, lambda: connect("sim", seed=4), tmp_path / "state.json", tmp_path / "log.jsonl", auto=True,
-               dancer=SimDancer(4), faults=faults, durable=False)
+    r = Runner(short, lambda: connect("sim", seed=4, dancer=SimDancer(4), faults=faults), tmp_path / "state.json",
+               tmp_path / "log.jsonl", auto=True, durable=False)
     state = r.run()
     log = read_log(tmp_path / "log.jsonl")
     assert state.phase == "done"
@@ -55,11 +55,11 @@ class Decelerating(SimRobot):
 
     STOP_S = 0.6
 
-    def _trigger(self, kind):
+    def _trigger(self, kind, fault_id=None):
         self.hit_q = self.q.copy()
         if kind == "protective_stop":
             self.q = self.q + self.qd * self.STOP_S / 2      # v²/2a with a = v / STOP_S
-        super()._trigger(kind)
+        super()._trigger(kind, fault_id)
 
 
 class StaleCommand(Decelerating):
@@ -76,12 +76,11 @@ def _stop_mid_motion(short, tmp_path, cls):
     robots = []
 
     def factory():
-        robots.append(cls(seed=5))
+        # the fault lands inside the first motif cue's body ("Alarm"), while the arm is moving
+        robots.append(cls(seed=5, dancer=SimDancer(5), faults=[(14.0, "protective_stop")]))
         return robots[-1]
 
-    # the fault lands inside the first motif cue's body ("Alarm"), while the arm is moving
-    r = Runner(short, factory, tmp_path / "s.json", tmp_path / "l.jsonl", auto=True, dancer=SimDancer(5),
-               faults=[(14.0, "protective_stop")], durable=False)
+    r = Runner(short, factory, tmp_path / "s.json", tmp_path / "l.jsonl", auto=True, durable=False)
     r.run()
     log = read_log(tmp_path / "l.jsonl")
     return robots[0], events(log, "fault"), events(log, "resume")
@@ -116,7 +115,7 @@ def test_reentry_starts_at_rest_on_the_body(short):
 
 def test_operator_commands(short, tmp_path):
     state, log_path = tmp_path / "state.json", tmp_path / "log.jsonl"
-    r = Runner(short, lambda: connect("sim", seed=1), state, log_path, auto=False, dancer=SimDancer(1), durable=False)
+    r = Runner(short, lambda: connect("sim", seed=1, dancer=SimDancer(1)), state, log_path, auto=False, durable=False)
     for c in [("go", None), ("skip", 2), ("hold", None), ("go", None), ("goto", 5), ("stop", None)]:
         r.command(*c)
     final = r.run()
@@ -127,8 +126,8 @@ def test_operator_commands(short, tmp_path):
     assert [e["cue"] for e in events(log, "cue_end")] == [0, 2]       # skipped away from 0, jumped away from 2
     assert load_state(state).cue == 5
     # run again: it resumes at cue 6 (index 5), not from the top
-    r2 = Runner(short, lambda: connect("sim", q0=load_state(state).robot_q, seed=2), state, log_path, auto=True,
-                dancer=SimDancer(2), durable=False)
+    r2 = Runner(short, lambda: connect("sim", q0=load_state(state).robot_q, seed=2, dancer=SimDancer(2)), state,
+                log_path, auto=True, durable=False)
     assert r2.run().phase == "done"
     log = read_log(log_path)
     assert events(log, "runner_start")[-1]["cue"] == 5
@@ -148,8 +147,8 @@ def test_unsafe_teach_recording_is_not_replayed(short, tmp_path):
             else:
                 super().before(kind, robot, seconds)
 
-    r = Runner(short, lambda: connect("sim", seed=3), tmp_path / "s.json", tmp_path / "l.jsonl", auto=True,
-               dancer=Rushed(3), durable=False)
+    r = Runner(short, lambda: connect("sim", seed=3, dancer=Rushed(3)), tmp_path / "s.json", tmp_path / "l.jsonl",
+               auto=True, durable=False)
     assert r.run().phase == "done"
     rec = events(read_log(tmp_path / "l.jsonl"), "teach_recorded")[0]
     assert not rec["ok"] and any("shoulder_pan" in h for h in rec["findings"])

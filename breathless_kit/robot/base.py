@@ -43,12 +43,14 @@ carrying ``.stats`` (what was streamed before it) when raised during a stream.
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from ..errors import UserError
+from ..safety.governor import GovernorFault
 from ..ur5e import JOINT_NAMES
 
 log = logging.getLogger("breathless_kit.robot")
@@ -67,27 +69,87 @@ START_TOLERANCE = 0.02
 
 
 class RobotFault(UserError):
-    """The robot or the link to it failed; ``recover()`` may bring it back."""
+    """The robot or the link to it failed; ``recover()`` may bring it back.
+
+    Every robot fault is one of these: ``kind`` names it in show logs and reports
+    (``"protective_stop"``, ``"disconnect"``, …); ``stats`` is what was streamed before it;
+    ``injected`` / ``fault_id`` say whether a rehearsal scripted it (and which one).
+    Faults cross the driver process boundary whole (they pickle with their fields).
+    """
+
+    kind = "fault"
 
     def __init__(self, message: str, stats: "StreamStats | None" = None):
-        super().__init__(message)
+        Exception.__init__(self, message)     # not super(): GovernorStop's other base wants other arguments
+        self.message = message
         self.stats = stats
+        self.injected = False
+        self.fault_id = None
+
+    def __reduce__(self):
+        return _rebuild_fault, (type(self), self.message, self.__dict__.copy())
+
+
+def _rebuild_fault(cls, message, fields):
+    e = cls.__new__(cls)
+    Exception.__init__(e, message)
+    e.__dict__.update(fields)
+    return e
 
 
 class ProtectiveStop(RobotFault):
     """The controller is in protective stop (limits, a collision, an injected fault)."""
 
+    kind = "protective_stop"
+
 
 class EmergencyStop(RobotFault):
     """The emergency stop is pressed; a person must release it before recovery."""
+
+    kind = "emergency_stop"
 
 
 class ConnectionLost(RobotFault):
     """The RTDE connection dropped."""
 
+    kind = "disconnect"
+
 
 class RobotTimeout(RobotFault):
     """The controller stopped answering (no fresh state within the timeout)."""
+
+    kind = "timeout"
+
+
+class DriverCrash(RobotFault):
+    """The driver process died (ur_rtde aborted, a segfault, a kill); ``recover()`` starts a new one."""
+
+    kind = "driver_crash"
+
+
+class GovernorStop(RobotFault, GovernorFault):
+    """The safety governor refused a command; the robot sent the fault's stop ramp first.
+
+    A robot fault like the others, and still the safety layer's ``GovernorFault``
+    (``finding``, ``ramp``, ``accepted``, ``index``)."""
+
+    kind = "governor"
+
+    def __init__(self, message: str, stats=None):
+        RobotFault.__init__(self, message, stats)
+
+    @classmethod
+    def of(cls, fault: GovernorFault) -> "GovernorStop":
+        if isinstance(fault, RobotFault):
+            return fault
+        e = cls(str(fault), getattr(fault, "stats", None))
+        e.finding, e.ramp, e.accepted, e.index = fault.finding, fault.ramp, fault.accepted, fault.index
+        return e
+
+
+FAULT_KINDS = {c.kind: c for c in (ProtectiveStop, EmergencyStop, ConnectionLost, RobotTimeout, DriverCrash,
+                                   GovernorStop)}
+"""Robot fault classes by ``kind``."""
 
 
 class NotInRemoteControl(UserError):
@@ -167,6 +229,24 @@ class TapEvent:
     waited_s: float
 
 
+class StopFlag:
+    """An event with the time it was set (``perf_counter()``): a request to stop the stream."""
+
+    def __init__(self):
+        self._event = threading.Event()
+        self.stamp = 0.0
+
+    def set(self, stamp: float):
+        self.stamp = stamp
+        self._event.set()
+
+    def clear(self):
+        self._event.clear()
+
+    def is_set(self) -> bool:
+        return self._event.is_set()
+
+
 def stop_requested(stop) -> bool:
     """True when ``stop`` (None, an event with ``is_set()`` or a callable) asks to stop."""
     if stop is None:
@@ -224,6 +304,64 @@ class Robot:
     def __init__(self, profile="stage"):
         self.profile = profile
         self.log: list[str] = []
+        self._hist = None          # the last three commands sent, (3, 6) rad; None: none since a stop
+        self._gov = None           # the governor of the current run of commands (None: make a new one)
+        self._stop_asked = StopFlag()
+        self.hold_latency_s = None
+        """Seconds from the last :meth:`request_stop` to the first sample of its ramp (None: no ramp)."""
+
+    # -- the command history and the governor (owned here, for every backend) ---------------
+    def _remember(self, sent):
+        """Keep the last three commands sent (for stops and transitions that continue them)."""
+        sent = np.asarray(sent, dtype=float).reshape(-1, 6)
+        if len(sent) == 0:
+            return
+        base = self._hist if self._hist is not None else np.tile(sent[0], (3, 1))
+        self._hist = np.vstack([base, sent])[-3:]
+
+    def _command_rates(self) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity and acceleration (6,) of the last commands sent (zeros at rest)."""
+        h = self._hist
+        if h is None:
+            return np.zeros(6), np.zeros(6)
+        return (h[-1] - h[-2]) / DT, (h[-1] - 2 * h[-2] + h[-3]) / DT ** 2
+
+    def _governor(self):
+        """The governor of this run of commands, made from where the commands are (and their rates)."""
+        from ..safety import Governor
+
+        if self._gov is None:
+            qd, qdd = self._command_rates()
+            self._gov = Governor(profile=self.profile, q0=np.array(self._start_q(), dtype=float), dt=DT,
+                                 qd0=qd, qdd0=qdd)
+        return self._gov
+
+    def _forget_motion(self, history: bool = True):
+        """A run of commands ended (a stop, a fault, teach or force mode): a new governor next time,
+        and (``history``) no command rates to continue."""
+        self._gov = None
+        if history:
+            self._hist = None
+
+    # -- stopping from any thread ---------------------------------------------------------
+    def request_stop(self):
+        """Ask the stream now playing to end with its jerk-limited stop, from any thread, at once.
+
+        Returns immediately; the stream sees it within one period (2 ms on the arm; one
+        block in the fast simulation). :attr:`hold_latency_s` then tells how long it took to
+        the first sample of the ramp."""
+        self._stop_asked.set(time.perf_counter())
+
+    def _stop_flag(self, stop):
+        """``stop`` (None, an event or a callable) joined with :meth:`request_stop`."""
+        asked = self._stop_asked
+        return lambda: asked.is_set() or stop_requested(stop)
+
+    def _ramp_started(self):
+        """The first sample of a stop ramp went out: the latency of the request that caused it."""
+        if self._stop_asked.is_set():
+            self.hold_latency_s = time.perf_counter() - self._stop_asked.stamp
+        self._stop_asked.clear()
 
     # -- what a backend provides ---------------------------------------------------------
     def state(self) -> RobotState:
@@ -257,6 +395,20 @@ class Robot:
     def close(self):
         pass
 
+    def kick(self):
+        """Tell the controller this client is alive (its watchdog); a no-op where there is none."""
+
+    on_advance = None
+    """Called after every controller block by a backend that steps its own controller (the sim):
+    the driver process publishes the state there."""
+
+    @classmethod
+    def restart_options(cls, options: dict, q, t: float, fired) -> dict:
+        """The options for a new backend after its driver process died (``q`` the arm's last
+        published pose, ``t`` the controller time, ``fired`` the ids of scripted faults that
+        happened). A real controller keeps its own state: the same options."""
+        return dict(options)
+
     # -- shared logic --------------------------------------------------------------------
     def note(self, message: str):
         """Log one step (kept in ``robot.log`` and sent to the ``breathless_kit.robot`` logger)."""
@@ -271,6 +423,12 @@ class Robot:
         trajectory cut into chunks plays seamlessly chunk after chunk.
         """
         t, q = check_trajectory(t, q)
+        self._stop_asked.clear()
+        return self._play_checked(t, q, lookahead, gain, stop, on_sample)
+
+    def _play_checked(self, t, q, lookahead, gain, stop, on_sample) -> StreamStats:
+        """:meth:`play` of a validated ``(t, q)``; ``q`` may be anything sliced like an (N, 6) array
+        (the driver process streams a trajectory that is still arriving)."""
         if not 0.03 <= lookahead <= 0.2:
             raise UserError(f"lookahead {lookahead:g} s: servoJ accepts 0.03–0.2 s")
         if not 100 <= gain <= 2000:
@@ -282,7 +440,13 @@ class Robot:
             raise UserError(f"play: the trajectory starts {gap[j]:.3f} rad away from the arm on joint "
                             f"{JOINT_NAMES[j]}; "
                             "call robot.move_to_start(t, q) first")
-        return self._stream(t, q, lookahead, gain, stop, on_sample)
+        return self._governed(t, q, lookahead, gain, self._stop_flag(stop), on_sample)
+
+    def _governed(self, t, q, lookahead, gain, stop, on_sample) -> StreamStats:
+        try:
+            return self._stream(t, q, lookahead, gain, stop, on_sample)
+        except GovernorFault as e:
+            raise GovernorStop.of(e) from None
 
     def move_to(self, q_target, qd_target=None, qdd_target=None, lookahead: float = 0.1,
                 gain: float = 600) -> StreamStats:
@@ -294,6 +458,7 @@ class Robot:
         """
         from ..safety import transition
 
+        self._stop_asked.clear()
         q_target = np.asarray(q_target, dtype=float).reshape(6)
         moving = qd_target is not None and np.abs(qd_target).max() > 1e-9
         s = self.state()
@@ -308,17 +473,13 @@ class Robot:
         self.note(f"move_to: {t[-1]:.2f} s transition" + (" (arriving moving)" if moving else ""))
         if not len(q):
             return StreamStats()
-        return self._stream(t[:len(q)], q, lookahead, gain, None, None)
+        return self._governed(t[:len(q)], q, lookahead, gain, self._stop_flag(None), None)
 
     def move_to_start(self, t, q, **options) -> StreamStats:
         """:meth:`move_to` the first sample of ``(t, q)`` with its velocity and acceleration."""
         t, q = check_trajectory(t, q)
         qd, qdd = start_rates(q)
         return self.move_to(q[0], qd, qdd, **options)
-
-    def _command_rates(self) -> tuple[np.ndarray, np.ndarray]:
-        """Velocity and acceleration (6,) of the last commands sent (zeros at rest)."""
-        return np.zeros(6), np.zeros(6)
 
     def resume(self, t, q, index: int, lookahead: float = 0.2, gain: float = 1000, stop=None,
                on_sample=None) -> StreamStats:

@@ -2,8 +2,10 @@
 
 Rehearsal and the real arm differ by the ``robot`` string only. Options go to the
 backend: :class:`~breathless_kit.robot.sim.SimRobot` (``q0``, ``realtime``, ``seed``,
-``force_noise``) or :class:`~breathless_kit.robot.ur.URRobot` (``probe_timeout``,
-``stale_timeout``, ``upper_range_registers``, ``rt_priority``).
+``force_noise``, and the rehearsal's scripting: ``dancer``, ``faults``, ``t0``,
+``arm_file``) or :class:`~breathless_kit.robot.ur.URRobot` (``probe_timeout``,
+``stale_timeout``, ``upper_range_registers``, ``rt_priority``). ``process`` chooses
+whether the backend runs in a supervised driver process (:mod:`.driver`).
 """
 from __future__ import annotations
 
@@ -33,20 +35,53 @@ def parse_robot(robot: str) -> tuple[str, str | None]:
     raise UserError(f"--robot {s!r}: use 'sim' (the simulated UR5e) or 'ur:HOST' (a UR controller, e.g. ur:192.168.1.10)")
 
 
-def connect(robot="sim", profile="stage", **options) -> Robot:
-    """Open a robot; see the module docstring. A ``Robot`` given is returned unchanged."""
+def backend_class(robot: str):
+    """The backend class behind a robot string (:class:`SimRobot` or :class:`URRobot`)."""
+    kind, _ = parse_robot(robot)
+    if kind == "sim":
+        from .sim import SimRobot
+        return SimRobot
+    from .ur import URRobot
+    return URRobot
+
+
+def _accepted(cls) -> set:
+    return set(inspect.signature(cls.__init__).parameters) - {"self", "host", "profile"}
+
+
+def open_backend(robot: str, profile="stage", in_driver: bool = False, **options) -> Robot:
+    """The backend itself, in this process (the driver process calls this; so does ``process=False``)."""
+    kind, host = parse_robot(robot)
+    cls = backend_class(robot)
+    if in_driver and "watchdog" in _accepted(cls):
+        from .driver import WATCHDOG_HZ
+        options.setdefault("watchdog", WATCHDOG_HZ)
+    return cls(*(() if kind == "sim" else (host,)), profile=profile, **options)
+
+
+def connect(robot="sim", profile="stage", process=None, **options) -> Robot:
+    """Open a robot; see the module docstring. A ``Robot`` given is returned unchanged.
+
+    ``process``: run the backend in a supervised driver process
+    (:mod:`breathless_kit.robot.driver`). Default: yes for ``ur:HOST`` and the real-time
+    simulation; the fast simulation stays in this process (tests, quick previews) unless
+    ``process=True``.
+    """
     if isinstance(robot, Robot):
         return robot
     kind, host = parse_robot(robot)
-    if kind == "sim":
-        from .sim import SimRobot as cls
-        args = ()
-    else:
-        from .ur import URRobot as cls
-        args = (host,)
-    accepted = set(inspect.signature(cls.__init__).parameters) - {"self", "host", "profile"}
+    cls = backend_class(robot)
+    accepted = _accepted(cls) - {"watchdog"}
     unknown = sorted(set(options) - accepted)
     if unknown:
         raise UserError(f"connect({robot!r}): unknown option(s) {', '.join(unknown)}; "
-                        f"this robot accepts {', '.join(sorted(accepted))}")
-    return cls(*args, profile=profile, **options)
+                        f"this robot accepts {', '.join(sorted(accepted | {'process'}))}")
+    if process is None:
+        process = kind == "ur" or bool(options.get("realtime"))
+    if process:
+        from .driver import DriverRobot
+        return DriverRobot(robot, profile=profile, **options)
+    if any(f[1] == "driver_crash" for f in options.get("faults", ())):
+        raise UserError(f"connect({robot!r}): a driver_crash fault needs the driver process; "
+                        "pass process=True")
+    return open_backend(robot, profile, **options)

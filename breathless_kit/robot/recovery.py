@@ -15,18 +15,35 @@ The steps, each logged (``robot.log``) and returned:
    starts from where the arm is, not from a stale target),
    check the state, reset the governor. Resuming goes through ``robot.move_to`` (a safe
    transition from wherever the arm stopped).
+
+This module is part of the UR backend: :class:`URRecovery` is a base of
+:class:`~breathless_kit.robot.ur.URRobot` (``robot.recover()``), and it owns the ur_rtde
+import and the interfaces retired after a lost link. It does not import the backend.
 """
 from __future__ import annotations
 
 import time
 
-from .base import ConnectionLost, EmergencyStop, NotAnswering, ProtectiveStop, RobotTimeout
+from .base import ConnectionLost, EmergencyStop, NotAnswering, ProtectiveStop, RobotFault, RobotTimeout
 from .probe import probe, probe_rtde
 
 
-def _disconnect(obj):
-    from .ur import _RETIRED
+_RETIRED: list = []
+"""Interfaces replaced after a lost link. ur_rtde's destructor of an interface whose
+link dropped can block for good, so the old objects are disconnected and kept here."""
 
+
+def _rtde():
+    try:
+        import dashboard_client
+        import rtde_control
+        import rtde_receive
+    except ImportError:
+        raise RobotFault("the ur_rtde client is not installed: pip install ur-rtde==1.6.5 (or `make setup`)") from None
+    return rtde_control, rtde_receive, dashboard_client
+
+
+def _disconnect(obj):
     if obj is None:
         return
     try:
@@ -49,10 +66,17 @@ def _live(robot) -> bool:
     return True
 
 
+class URRecovery:
+    """The recovery half of the UR backend (a base of ``URRobot``)."""
+
+    def recover(self) -> list[str]:
+        """Bring the controller back after a protective stop, a stall or a dropped link; the steps
+        taken (see the module docstring), each logged."""
+        return recover_ur(self)
+
+
 def recover_ur(robot, timeout: float = 6.0) -> list[str]:
     """Recover ``robot`` (a :class:`~breathless_kit.robot.ur.URRobot`); returns the steps taken."""
-    from .ur import _rtde
-
     _, _, dashboard_client = _rtde()
     steps = []
 
@@ -140,7 +164,10 @@ def recover_ur(robot, timeout: float = 6.0) -> list[str]:
     if not robot.c.servoStop(4.0):  # leave servo mode: the next stream starts from the arm, not an old target
         robot._diagnose("servoStop")
     step("servoStop")
-    robot._gov = robot._hist = None
+    robot._forget_motion()
+    if robot.watchdog:
+        robot._arm_watchdog()
+        step(f"watchdog {robot.watchdog:g} Hz")
     robot._check()
     step("ready")
     return steps

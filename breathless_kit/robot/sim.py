@@ -14,7 +14,19 @@ The model, per 2 ms controller step:
   (:meth:`~SimRobot.guide`), shifted to start where the arm is;
 - **faults** — :meth:`~SimRobot.inject` ``"protective_stop"``, ``"emergency_stop"``,
   ``"disconnect"`` or ``"timeout"`` at a controller time (an emergency stop needs
-  :meth:`~SimRobot.release_emergency_stop` by a person before ``recover()``).
+  :meth:`~SimRobot.release_emergency_stop` by a person before ``recover()``), and
+  ``"driver_crash"``: the driver process the sim runs in aborts (SIGABRT, or SIGKILL for
+  odd fault ids), as ur_rtde can; the fault raised carries ``injected`` and ``fault_id``;
+- **the dancer** — ``dancer=SimDancer(seed)`` plays her part: she guides the arm in
+  :meth:`~SimRobot.teach` and pushes it in :meth:`~SimRobot.wait_for_tap` (only when
+  nothing else is scripted for that section);
+- **the arm outlives the process** — with ``arm_file=PATH`` the actual pose and the
+  controller clock are kept in a small memory-mapped file after every controller block
+  (:func:`read_arm` reads it), so a restarted process finds the arm where it was.
+
+Everything rehearsal-only is an option of ``connect("sim", dancer=..., faults=[(t, kind), …],
+realtime=..., t0=..., arm_file=...)``: callers differ between rehearsal and stage by the robot
+string alone.
 
 ``realtime=False`` (default) runs as fast as numpy allows, in vectorised blocks through
 the governor's ``check_chunk``; ``realtime=True`` paces the controller clock to the wall.
@@ -27,12 +39,13 @@ import time
 import numpy as np
 
 from .. import ur5e
+from ..errors import UserError
 from .base import (DT, ROBOT_MODE_RUNNING, SAFETY_MODE_EMERGENCY_STOP, SAFETY_MODE_NORMAL,
                    SAFETY_MODE_PROTECTIVE_STOP, ConnectionLost, EmergencyStop, ProtectiveStop, Robot, RobotState,
                    RobotTimeout, StreamStats, TapEvent, check_force_section, stop_requested, wall_sleep_until)
 from .tap import TapDetector, bump_profile, push_profile
 
-FAULT_KINDS = ("protective_stop", "emergency_stop", "disconnect", "timeout")
+FAULT_KINDS = ("protective_stop", "emergency_stop", "disconnect", "timeout", "driver_crash")
 BLOCK = 5000          # samples per vectorised block in fast mode (10 s)
 REALTIME_BLOCK = 10   # samples per block when paced to the wall clock (20 ms)
 COMPLIANCE = np.array([[0, 4, 0], [0, 0, -4], [3, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0]]) * 1e-3
@@ -88,12 +101,13 @@ class SimRobot(Robot):
 
     name = "sim"
 
-    def __init__(self, profile="stage", q0=None, realtime: bool = False, seed: int = 0, force_noise: float = 0.5):
+    def __init__(self, profile="stage", q0=None, realtime: bool = False, seed: int = 0, force_noise: float = 0.5,
+                 dancer=None, faults=(), t0: float = 0.0, arm_file=None):
         super().__init__(profile)
         self.realtime = bool(realtime)
         self.rng = np.random.default_rng(seed)
         self.force_noise = float(force_noise)
-        self.time = 0.0
+        self.time = float(t0)
         self.q = np.array(ur5e.HOME if q0 is None else q0, dtype=float).reshape(6)
         self.qd = np.zeros(6)
         self.cmd = self.q.copy()          # last servo target (the controller's target_q)
@@ -108,20 +122,45 @@ class SimRobot(Robot):
         self.bias = self.rng.normal(0, 3.0, 3)
         self.damping_log: list[tuple[float, float]] = []
         self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
-        self._gov = None
         self._anchor = None               # (wall, controller time) pairing for realtime pacing
+        self.dancer = dancer
+        self.fired: list[int] = []        # ids of the scripted faults that have happened
+        self._fault_id = None             # the scripted fault now in force (for the fault raised)
+        self.on_advance = None            # called after every controller block (the driver publishes)
+        self._arm = _ArmFile(arm_file) if arm_file is not None else None
+        for k, fault in enumerate(faults):     # one already due happens at the first controller step
+            at, kind = max(float(fault[0]), self.time + DT), fault[1]
+            if kind not in FAULT_KINDS:
+                raise UserError(f"connect('sim', faults=...): unknown fault {kind!r}; use {', '.join(FAULT_KINDS)}")
+            self.inject(kind, at, fault_id=fault[2] if len(fault) > 2 else k)
+        if self._arm is not None:
+            self._arm.write(self.q, self.time)
+
+    @property
+    def stream_block(self) -> int:
+        """Samples per controller block of a stream."""
+        return REALTIME_BLOCK if self.realtime else BLOCK
+
+    @classmethod
+    def restart_options(cls, options, q, t, fired):
+        """A new simulated controller where the arm was, its clock running on, and only the
+        scripted faults still to come (a real arm and controller outlive their driver)."""
+        out = dict(options)
+        faults = [(f[0], f[1], f[2] if len(f) > 2 else k) for k, f in enumerate(options.get("faults", ()))]
+        out.update(q0=list(q), t0=float(t), faults=[f for f in faults if f[2] not in set(fired)])
+        return out
 
     # -- scripting ----------------------------------------------------------------------
-    def inject(self, kind: str, at_time: float | None = None):
+    def inject(self, kind: str, at_time: float | None = None, fault_id=None):
         """Schedule a fault at controller time ``at_time`` (s; default now)."""
         if kind not in FAULT_KINDS:
             raise ValueError(f"unknown fault {kind!r}; use one of {', '.join(FAULT_KINDS)}")
         at = self.time if at_time is None else float(at_time)
         if at <= self.time:
-            self._trigger(kind)
+            self._trigger(kind, fault_id)
         else:
-            self.faults.append((at, kind))
-            self.faults.sort()
+            self.faults.append((at, kind, fault_id))
+            self.faults.sort(key=lambda f: f[0])
 
     def push(self, at: float, peak: float = 40.0, rise: float = 0.01, hold: float = 0.4, direction=(1, 0, 0)):
         """A firm push starting at controller time ``at`` (s)."""
@@ -142,17 +181,27 @@ class SimRobot(Robot):
 
     # -- the controller -----------------------------------------------------------------
     def _check_link(self):
+        fault = None
         if self.link == "disconnect":
-            raise ConnectionLost("sim: the RTDE connection dropped; call robot.recover()")
-        if self.link == "timeout":
-            raise RobotTimeout("sim: the controller stopped answering (no fresh state); call robot.recover()")
-        if self.safety_mode == SAFETY_MODE_EMERGENCY_STOP:
-            raise EmergencyStop("sim: emergency stop pressed; release it (robot.release_emergency_stop()), "
-                                "then robot.recover()")
-        if self.safety_mode == SAFETY_MODE_PROTECTIVE_STOP:
-            raise ProtectiveStop("sim: the robot is in protective stop; call robot.recover()")
+            fault = ConnectionLost("sim: the RTDE connection dropped; call robot.recover()")
+        elif self.link == "timeout":
+            fault = RobotTimeout("sim: the controller stopped answering (no fresh state); call robot.recover()")
+        elif self.safety_mode == SAFETY_MODE_EMERGENCY_STOP:
+            fault = EmergencyStop("sim: emergency stop pressed; release it (robot.release_emergency_stop()), "
+                                  "then robot.recover()")
+        elif self.safety_mode == SAFETY_MODE_PROTECTIVE_STOP:
+            fault = ProtectiveStop("sim: the robot is in protective stop; call robot.recover()")
+        if fault is not None:
+            fault.injected, fault.fault_id = self._fault_id is not None, self._fault_id
+            raise fault
 
-    def _trigger(self, kind):
+    def _trigger(self, kind, fault_id=None):
+        if kind == "driver_crash":
+            self._crash(fault_id)
+            return
+        if fault_id is not None:
+            self.fired.append(fault_id)
+            self._fault_id = fault_id
         self.qd = np.zeros(6)
         self.cmd = self.q.copy()
         self.cmd_hist = np.tile(self.q, (3, 1))
@@ -210,19 +259,32 @@ class SimRobot(Robot):
             self._trigger("protective_stop")
             raise ProtectiveStop(f"sim: joint limit reached at t={self.time:.3f} s (joint {ur5e.JOINT_NAMES[j]} "
                                  "position or speed); the controller stopped the arm: call robot.recover()")
+        if self.on_advance is not None:
+            self.on_advance()
+        if self._arm is not None:
+            self._arm.write(self.q, self.time)
         if fault:
-            self.faults.pop(0)
-            self._trigger(fault)
+            _, _, fid = self.faults.pop(0)
+            self._trigger(fault, fid)
             self._check_link()
         return cut, q
 
-    def _governor(self):
-        from ..safety import Governor
+    def _crash(self, fault_id):
+        """The driver process dies here, as ur_rtde's abort would take it (only inside a driver)."""
+        import os
+        import signal
 
-        if self._gov is None:
-            qd, qdd = self._command_rates()
-            self._gov = Governor(profile=self.profile, q0=self.cmd.copy(), dt=DT, qd0=qd, qdd0=qdd)
-        return self._gov
+        from . import driver
+
+        if not driver.IN_DRIVER:
+            raise ValueError("driver_crash: only a simulated robot in a driver process can crash it "
+                             "(connect('sim', process=True, ...))")
+        self.note(f"fault at t={self.time:.3f} s: driver_crash")
+        if fault_id is not None:
+            self.fired.append(fault_id)
+        if self.on_advance is not None:
+            self.on_advance(crash_id=-1 if fault_id is None else fault_id)
+        os.kill(os.getpid(), signal.SIGKILL if (fault_id or 0) % 2 else signal.SIGABRT)
 
     def _hold(self, seconds: float):
         """Keep servoing the last target for ``seconds`` (the arm settles)."""
@@ -268,7 +330,7 @@ class SimRobot(Robot):
                         done, qa = self._advance(chunk[:ok])
                         sent.append(chunk[:ok])
                     self._send_ramp(np.asarray(e.ramp, dtype=float))
-                    self._gov = None
+                    self._forget_motion(history=False)
                     e.stats = self._finish(stats, sent, err)
                     raise
                 try:
@@ -284,7 +346,7 @@ class SimRobot(Robot):
                         on_sample(i + k, t[i + k], out[k])
                 i += done
         except (ProtectiveStop, EmergencyStop, ConnectionLost, RobotTimeout) as e:
-            self._gov = None
+            self._forget_motion(history=False)
             e.stats = self._finish(stats, sent, err)
             raise
         if stats.stopped_early:
@@ -316,10 +378,11 @@ class SimRobot(Robot):
         qdd = (h[-1] - 2 * h[-2] + h[-3]) / DT ** 2
         if np.abs(qd).max() > 1e-9 or np.abs(qdd).max() > 1e-9:
             _, ramp = stop_ramp(h[-1], qd, qdd, self.profile)
+            self._ramp_started()
             self._advance(np.asarray(ramp, dtype=float)[1:])
         self._hold(min(1.0, 6 * self.tau))
         self.cmd_hist = np.tile(self.cmd, (3, 1))
-        self._gov = None
+        self._forget_motion(history=False)
         self.note("stopped")
 
     def teach(self, seconds: float):
@@ -331,6 +394,8 @@ class SimRobot(Robot):
         self.note(f"teach mode for {seconds:g} s")
         n = int(round(seconds / DT))
         tt = DT * np.arange(1, n + 1)
+        if self.gesture is None and self.dancer is not None:
+            self.dancer.before("teach", self, seconds)
         if self.gesture is not None:
             gt, gq = self.gesture
             dq = np.column_stack([np.interp(tt, gt, gq[:, j] - gq[0, j]) for j in range(6)])
@@ -348,7 +413,7 @@ class SimRobot(Robot):
             self.cmd = self.q.copy()
             self.cmd_hist = np.tile(self.q, (3, 1))
             self.qd = np.zeros(6)
-            self._gov = None
+            self._forget_motion(history=False)
             self.gesture = None
             self.note("end teach mode")
         q = np.vstack(recorded)
@@ -382,7 +447,7 @@ class SimRobot(Robot):
         self.cmd = self.q.copy()
         self.cmd_hist = np.tile(self.q, (3, 1))
         self.qd = np.zeros(6)
-        self._gov = None
+        self._forget_motion(history=False)
         self.note("force mode stop")
         q = np.vstack(out)
         return DT * np.arange(len(q)), q
@@ -401,6 +466,8 @@ class SimRobot(Robot):
         self._check_link()
         self.ft_zero = self.bias.copy()
         self.note("zero force sensor")
+        if self.dancer is not None and not any(end > self.time for _, end, _ in self.events):
+            self.dancer.before("wait_for_tap", self, math.inf if timeout is None else float(timeout))
         det = TapDetector(window, threshold)
         t0 = self.time
         limit = math.inf if timeout is None else float(timeout)
@@ -447,7 +514,60 @@ class SimRobot(Robot):
         self.cmd = self.q.copy()
         self.cmd_hist = np.tile(self.q, (3, 1))
         self.qd = np.zeros(6)
-        self._gov = None
+        self._fault_id = None
+        self._forget_motion(history=False)
         for s in steps:
             self.note(f"recover: {s}")
         return steps
+
+
+class SimDancer:
+    """The dancer's part on the simulated robot (``connect("sim", dancer=SimDancer(seed))``).
+
+    Teach: she guides the arm through a gesture (the sim's scripted hand-guiding). Tap cue:
+    a firm push a few seconds in. Force hold and tug of war need nothing of her: the robot
+    zeroes its sensor first, so the arm only yields to real pushes.
+    """
+
+    def __init__(self, seed: int = 0):
+        self.rng = np.random.default_rng(seed)
+
+    def before(self, kind: str, robot: "SimRobot", seconds: float):
+        if kind == "teach":
+            robot.guide(*hand_guiding(seconds, seed=int(self.rng.integers(1 << 30)), amplitude=0.25))
+        elif kind == "wait_for_tap":
+            robot.push(at=robot.time + float(self.rng.uniform(1.0, min(6.0, max(1.5, seconds / 3)))))
+
+
+class _ArmFile:
+    """The arm's pose and clock in a memory-mapped file, double-buffered: two slots, then the slot
+    number (one aligned 8-byte store switches to the new pose), so a process killed mid-write
+    leaves the previous pose whole. A write costs microseconds."""
+
+    def __init__(self, path):
+        from pathlib import Path
+
+        path = Path(path)
+        try:      # the same file across processes: never a moment without a whole pose in it
+            mem = np.load(path, mmap_mode="r+")
+            assert mem.shape == (3, 7) and mem.dtype == np.float64
+        except (OSError, ValueError, AssertionError):
+            mem = np.lib.format.open_memmap(path, mode="w+", dtype=np.float64, shape=(3, 7))
+        self.mem, self.count = mem, 0
+
+    def write(self, q, t):
+        self.count += 1
+        slot = 1 + self.count % 2
+        self.mem[slot, :6] = q
+        self.mem[slot, 6] = t
+        self.mem[0, 0] = slot
+
+
+def read_arm(path) -> tuple[list, float] | None:
+    """``(q (6 floats, rad), controller time s)`` kept in an ``arm_file``, or None."""
+    try:
+        mem = np.load(path, mmap_mode="r")
+        slot = int(mem[0, 0])
+        return ([float(x) for x in mem[slot, :6]], float(mem[slot, 6])) if slot in (1, 2) else None
+    except (OSError, ValueError, IndexError):
+        return None

@@ -9,7 +9,10 @@
   stamped with the controller timestamp, polled every 0.4 ms so stale repeats are dropped
   and no sample is missed;
 - force mode: ``forceModeSetDamping`` then ``forceMode`` every cycle, ``forceModeStop``;
-- recovery (:mod:`breathless_kit.robot.recovery`): dashboard ``unlock protective stop`` and
+- watchdog (``watchdog=F`` Hz, set by the driver process): ``setWatchdog(F)`` after every
+  script upload, and every period an input update (each command, ``kickWatchdog`` while
+  idle or recording), so the controller stops the program when this process falls silent;
+- recovery (:mod:`breathless_kit.robot.recovery`, part of this backend): dashboard ``unlock protective stop`` and
   ``close safety popup``, re-upload the control script, or (link lost or stale)
   ``disconnect()`` and fresh interface objects — never ``reconnect()`` while the client
   believes it is connected. Every step is logged.
@@ -26,33 +29,19 @@ import numpy as np
 from .base import (DT, ConnectionLost, EmergencyStop, ProtectiveStop, Robot, RobotFault, RobotState,
                    RobotTimeout, StreamStats, TapEvent, check_force_section, period_stats, stop_requested)
 from .probe import probe
+from .recovery import _RETIRED, URRecovery, _rtde
 from .tap import TapDetector
 
 FORCE_SELECTION = [1, 1, 1, 0, 0, 0]     # compliant in x, y, z; rigid in rotation
 FORCE_LIMITS = [0.25, 0.25, 0.25, 0.3, 0.3, 0.3]   # m/s on compliant axes, m / rad deviation otherwise
 CHECK_EVERY = 10                          # samples between state checks in a stream (20 ms)
-_RETIRED: list = []
-"""Interfaces replaced after a lost link. ur_rtde's destructor of an interface whose
-link dropped can block for good, so the old objects are disconnected and kept here."""
-
-
-def _rtde():
-    try:
-        import dashboard_client
-        import rtde_control
-        import rtde_receive
-    except ImportError:
-        raise RobotFault("the ur_rtde client is not installed: pip install ur-rtde==1.6.5 (or `make setup`)") from None
-    return rtde_control, rtde_receive, dashboard_client
-
-
-class URRobot(Robot):
+class URRobot(URRecovery, Robot):
     """A UR e-Series controller at ``host``; see the module docstring."""
 
     name = "ur"
 
     def __init__(self, host: str, profile="stage", probe_timeout: float = 2.0, stale_timeout: float = 0.25,
-                 upper_range_registers: bool = False, rt_priority: int = 0):
+                 upper_range_registers: bool = False, rt_priority: int = 0, watchdog: float = 0.0):
         super().__init__(profile)
         self.host = host
         self.name = f"ur:{host}"
@@ -60,9 +49,8 @@ class URRobot(Robot):
         self.stale_timeout = float(stale_timeout)
         self.upper_range_registers = bool(upper_range_registers)
         self.rt_priority = int(rt_priority)   # ur_rtde's receive threads (needs root; 0 = normal)
+        self.watchdog = float(watchdog)   # Hz; 0: the controller does not watch this client
         self.c = self.r = self.dash = None
-        self._gov = None
-        self._hist = None                 # the last three commands sent, (3, 6) rad
         self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
         self._offset = None
         self._open()
@@ -99,7 +87,22 @@ class URRobot(Robot):
         except RuntimeError as e:
             raise ConnectionLost(f"{self.host}: ur_rtde could not start the control script ({e}); check the "
                                  "controller and that no other program holds its RTDE registers") from None
-        self._gov = self._hist = None
+        self._forget_motion()
+        if self.watchdog:
+            self._arm_watchdog()
+
+    def _arm_watchdog(self):
+        """``setWatchdog``: the controller stops the program when no input update comes for 1/F s."""
+        self._call("setWatchdog", self.c.setWatchdog, self.watchdog)
+        self.note(f"watchdog: the controller stops the program after {1e3 / self.watchdog:.0f} ms of silence")
+
+    def kick(self):
+        """Keep the watchdog fed while no command goes out (idle, recording)."""
+        if self.watchdog and self.c is not None:
+            try:
+                self.c.kickWatchdog()
+            except RuntimeError:
+                pass
 
     def _drop(self):
         for obj in (self.c, self.r):
@@ -191,30 +194,6 @@ class URRobot(Robot):
         self._check()
         return self._hist[-1].copy() if self._hist is not None else np.array(self.r.getTargetQ())
 
-    def _command_rates(self):
-        h = self._hist
-        if h is None:
-            return np.zeros(6), np.zeros(6)
-        return (h[-1] - h[-2]) / DT, (h[-1] - 2 * h[-2] + h[-3]) / DT ** 2
-
-    def _remember(self, sent):
-        """Keep the last three commands sent (for stops and transitions that continue them)."""
-        if len(sent) == 0:
-            return
-        base = self._hist if self._hist is not None else np.tile(sent[0], (3, 1))
-        self._hist = np.vstack([base, sent])[-3:]
-
-    def _governor(self):
-        from ..safety import Governor
-
-        if self._gov is None:
-            if self._hist is None:
-                self._gov = Governor(profile=self.profile, q0=np.array(self.r.getTargetQ()), dt=DT)
-            else:
-                qd, qdd = self._command_rates()
-                self._gov = Governor(profile=self.profile, q0=self._hist[-1], dt=DT, qd0=qd, qdd0=qdd)
-        return self._gov
-
     # -- streaming ----------------------------------------------------------------------
     def _stream(self, t, q, lookahead, gain, stop, on_sample) -> StreamStats:
         """servoJ every 2 ms. The governor checks each block of CHECK_EVERY samples (vectorised)
@@ -229,6 +208,7 @@ class URRobot(Robot):
         self._check()
         gov = self._governor()
         c, r = self.c, self.r
+        stop = stop if callable(stop) else (lambda: stop_requested(stop))
         n = len(q)
         sent = np.empty((n, 6))
         stamps = np.empty(n)
@@ -262,31 +242,35 @@ class URRobot(Robot):
                     on_sample(k, t[k], qk)
                 k += 1
                 j += 1
+                if k < n and fault is None and stop():      # checked every period: a hold starts its
+                    stats.stopped_early = True              # ramp in the next one
+                    c.waitPeriod(start)
+                    break
                 if j == len(block) and fault is None and k < n:
-                    if stop_requested(stop):
-                        stats.stopped_early = True
-                    else:
-                        block, fault = next_block(k)
-                        j = 0
+                    block, fault = next_block(k)
+                    j = 0
                 c.waitPeriod(start)
             if fault is not None:
                 self._send_ramp(np.asarray(fault.ramp, dtype=float), lookahead, gain)
-                self._gov = None
+                self._forget_motion(history=False)
                 fault.stats = self._finish(stats, sent[:k], stamps[:k], err)
                 raise fault
         except RobotFault as e:
-            self._gov = self._hist = None
+            self._forget_motion()
             e.stats = self._finish(stats, sent[:k], stamps[:k], err)
             raise
         finally:
             if collecting:
                 gc.enable()
         if stats.stopped_early:
+            self._remember(sent[:k])
             self.stop()
+            return self._finish(stats, sent[:k], stamps[:k], err, remember=False)
         return self._finish(stats, sent[:k], stamps[:k], err)
 
-    def _finish(self, stats, sent, stamps, err):
-        self._remember(sent)
+    def _finish(self, stats, sent, stamps, err, remember=True):
+        if remember:
+            self._remember(sent)
         stats.samples_sent = len(sent)
         stats.duration_s = float(stamps[-1] - stamps[0] + DT) if len(stamps) else 0.0
         stats.period_ms, stats.deadline_misses = period_stats(np.diff(stamps))
@@ -296,6 +280,7 @@ class URRobot(Robot):
 
     def _send_ramp(self, ramp, lookahead=0.1, gain=600):
         c = self.c
+        self._ramp_started()
         for qk in ramp:
             start = c.initPeriod()
             c.servoJ(list(map(float, qk)), 0.0, 0.0, DT, lookahead, gain)
@@ -316,8 +301,7 @@ class URRobot(Robot):
                 _, ramp = stop_ramp(h[-1], qd, qdd, self.profile)
                 self._send_ramp(np.asarray(ramp, dtype=float)[1:])
         self._call("servoStop", self.c.servoStop, 4.0)
-        self._gov = None
-        self._hist = None
+        self._forget_motion()
         self.note("stopped (servoStop)")
 
     # -- compliant sections -------------------------------------------------------------
@@ -348,6 +332,8 @@ class URRobot(Robot):
                 fs.append(f)
                 if each is not None:
                     each(stamp)
+                else:
+                    self.kick()
                 if until is not None and until(stamp, fs[-1]):
                     break
             time.sleep(0.0004)
@@ -362,7 +348,7 @@ class URRobot(Robot):
             ts, q, _ = self._record(seconds)
         finally:
             self._call("endTeachMode", self.c.endTeachMode)
-            self._gov = self._hist = None
+            self._forget_motion()
             self.note("end teach mode")
         return (ts - ts[0] if ts.size else ts), q
 
@@ -383,7 +369,7 @@ class URRobot(Robot):
 
             parts.append(self._record(seconds / len(dampings), each)[:2])
         self._call("forceModeStop", c.forceModeStop)
-        self._gov = self._hist = None
+        self._forget_motion()
         self.note("force mode stop")
         ts = np.concatenate([p[0] for p in parts])
         q = np.vstack([p[1] for p in parts])
@@ -421,13 +407,3 @@ class URRobot(Robot):
             return None
         self.note(f"tap at t={fired[0]:.3f} s ({det.average:.1f} N)")
         return TapEvent(float(fired[0]), det.average, float(fired[0] - ts[0]))
-
-    # -- recovery -----------------------------------------------------------------------
-    def recover(self) -> list[str]:
-        """Bring the controller back after a protective stop, a stall or a dropped link.
-
-        See :func:`breathless_kit.robot.recovery.recover_ur` for the steps; returns them.
-        """
-        from .recovery import recover_ur
-
-        return recover_ur(self)

@@ -38,7 +38,7 @@ def register(sub):
     p.add_argument("sheet", metavar="SHEET")
     p.add_argument("--fast", action="store_true", help="as fast as possible instead of real time")
     p.add_argument("--faults", default="", metavar="KIND:N,…",
-                   help="protective_stop:N,disconnect:N,crash:N,timeout:N at random show times")
+                   help="protective_stop:N,disconnect:N,crash:N,timeout:N,driver_crash:N at random show times")
     p.add_argument("--seed", type=int, default=0, help="seed for fault times and the simulated dancer")
     p.add_argument("--report", metavar="R.json", help="write the rehearsal report here")
     p.add_argument("--display", type=int, metavar="PORT", help="serve the cue display on PORT (127.0.0.1)")
@@ -100,7 +100,7 @@ def _cmd_rehearse(args) -> int:
     from .rehearse import rehearse
 
     rep = rehearse(args.sheet, fast=args.fast, faults=args.faults, seed=args.seed, report=args.report,
-                   display=args.display, workdir=args.workdir, osc=args.osc)
+                   display=args.display, workdir=args.workdir, osc=args.osc, progress=True)
     keys = ("cues_total", "cues_completed", "show_duration_s", "faults_injected", "faults_recovered",
             "max_resume_jump_rad", "lint_violations", "wall_s", "log")
     print(json.dumps({k: rep[k] for k in keys}, indent=1))

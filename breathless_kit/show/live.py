@@ -28,7 +28,7 @@ class LiveShow:
         from .compile import compile_show
         from .display import CueDisplay
         from .lighting import Lighting
-        from .rehearse import SimDancer
+        from ..robot.sim import SimDancer
         from .runner import Runner
 
         kind, _ = parse_robot(robot)
@@ -45,10 +45,9 @@ class LiveShow:
             state = folder / "state.json"
         state = Path(state)
         state.parent.mkdir(parents=True, exist_ok=True)
-        options = {"realtime": not running_in_ci()} if kind == "sim" else {}
+        options = {"realtime": not running_in_ci(), "dancer": SimDancer()} if kind == "sim" else {}
         self.runner = Runner(self.show, lambda: connect(robot, profile=profile, **options), state,
-                             log or state.with_name("show.jsonl"), auto=True,
-                             dancer=SimDancer() if kind == "sim" else None, audio=Player(enabled=audio),
+                             log or state.with_name("show.jsonl"), auto=True, audio=Player(enabled=audio),
                              lighting=Lighting(osc), profile=profile, durable=kind != "sim")
         self.display = CueDisplay(self.runner.status, port=display).start() if display is not None else None
         self._thread = None

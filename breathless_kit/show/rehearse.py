@@ -1,17 +1,23 @@
 """``breathless rehearse``: the whole show on the simulated robot, with faults, crash-proof.
 
 A parent process supervises a child runner process. The child runs the show on
-``connect("sim")`` (fast or real time) and plays the dancer's part (:class:`SimDancer`:
-it guides the arm in teach sections and pushes it at ``wait_for_tap`` cues). Faults
-are drawn at random show times (seeded): ``protective_stop``, ``disconnect`` and
-``timeout`` are injected into the simulated controller; ``crash`` is the child
-SIGKILLing itself (:func:`crash_watch`, a watcher thread) at a random instant
-shortly after its show clock passes the crash time (mid-stream, mid-save or between
-saves); the parent sees the kill, logs it and starts a new
-child that resumes from the saved state. The simulated arm outlives the runner the way
-a real arm outlives the laptop: the child keeps the sim's actual pose in ``arm.npy``
-after every controller block, and the next child's sim starts there (not at the
-runner's last saved pose, which can be behind).
+``connect("sim", dancer=SimDancer(…), faults=…, arm_file=…, process=True)`` (fast or
+real time): the simulated robot in its own driver process, as on stage, playing the
+dancer's part (:class:`~breathless_kit.robot.sim.SimDancer`: she guides the arm in teach
+sections and pushes it at ``wait_for_tap`` cues). Faults are drawn at random show times
+(seeded): ``protective_stop``, ``disconnect`` and ``timeout`` are scripted into the
+simulated controller; ``driver_crash`` makes the driver process abort (SIGABRT, or
+SIGKILL) in the middle of whatever it does, as ur_rtde can — the runner's supervisor sees
+it, starts a new driver and resumes; ``crash`` is the child runner SIGKILLing itself
+(:func:`crash_watch`, a watcher thread) at a random instant shortly after its show clock
+passes the crash time (mid-stream, mid-save or between saves); the parent sees the kill,
+logs it and starts a new child that resumes from the saved state. The simulated arm
+outlives both processes the way a real arm outlives the laptop: the sim keeps its actual
+pose in ``arm.npy`` after every controller block, and the next sim starts there (not at
+the runner's last saved pose, which can be behind).
+
+With ``progress=True`` (``breathless rehearse``) a tqdm bar shows the show time done out
+of the total and the faults so far.
 
 ``max_resume_jump_rad`` is the largest difference between the first command after a
 resume and where the arm really was: its measured pose and where it came to rest after
@@ -39,7 +45,7 @@ import numpy as np
 from ..errors import UserError
 from .state import load_state, read_log
 
-FAULT_KINDS = ("protective_stop", "disconnect", "crash", "timeout")
+FAULT_KINDS = ("protective_stop", "disconnect", "crash", "timeout", "driver_crash")
 
 
 def parse_faults(text: str | None) -> dict:
@@ -76,32 +82,13 @@ def fault_times(counts: dict, duration: float, seed: int = 0) -> list:
     return [(float(ti), k) for ti, k in zip(t, kinds)] if n else []
 
 
-class SimDancer:
-    """The dancer's part on the simulated robot.
-
-    Teach: she guides the arm through a gesture (the sim's scripted hand-guiding). Tap cue:
-    a firm push a few seconds in. Force hold and tug of war need nothing of her: the robot
-    zeroes its sensor first, so the arm only yields to real pushes.
-    """
-
-    def __init__(self, seed: int = 0):
-        self.rng = np.random.default_rng(seed)
-
-    def before(self, kind: str, robot, seconds: float):
-        from ..robot.sim import hand_guiding
-
-        if not hasattr(robot, "guide"):
-            return
-        if kind == "teach":
-            robot.guide(*hand_guiding(seconds, seed=int(self.rng.integers(1 << 30)), amplitude=0.25))
-        elif kind == "wait_for_tap":
-            robot.push(at=robot.state().timestamp + float(self.rng.uniform(1.0, min(6.0, max(1.5, seconds / 3)))))
+from ..robot.sim import SimDancer  # noqa: E402 - the dancer lives in the sim; importable here as before
 
 
 # --- the parent ----------------------------------------------------------------------
 
 def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, display=None,
-             workdir=None, osc=None, quiet: bool = True) -> dict:
+             workdir=None, osc=None, quiet: bool = True, progress: bool = False) -> dict:
     """Rehearse ``sheet`` on the simulated robot; returns (and writes to ``report``) the report dict."""
     from .compile import compile_show
     from .sheet import load_sheet
@@ -123,6 +110,7 @@ def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, 
     crashes = [t for t, k in plan if k == "crash"]
     kill_rng = np.random.default_rng([seed, 7])   # the instant within the runner's cycle: random too
     wall0, runs = time.perf_counter(), 0
+    bar = _Progress(show.duration, len(plan)) if progress else None
     env = dict(os.environ)
     if fast:
         env.setdefault("SDL_AUDIODRIVER", "dummy")
@@ -131,10 +119,18 @@ def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, 
         argv = [sys.executable, "-m", "breathless_kit.show.rehearse", "--child", str(workdir / "rehearsal.json")]
         if crashes:   # the child SIGKILLs itself at a random instant after the crash time (see crash_watch)
             argv += [repr(crashes[0]), str(int(kill_rng.integers(1 << 30)))]
-        child = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL if quiet else None,
-                                 stderr=subprocess.PIPE)
-        _, err = child.communicate()
-        err = err.decode(errors="replace") if err else ""
+        errors = tempfile.TemporaryFile()      # a file, not a pipe: a long run never blocks on it
+        child = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL if quiet else None, stderr=errors)
+        while True:
+            try:
+                child.wait(0.25)
+                break
+            except subprocess.TimeoutExpired:
+                if bar is not None:
+                    bar.update_from(state_path, log_path)
+        errors.seek(0)
+        err = errors.read().decode(errors="replace")
+        errors.close()
         if child.returncode == -signal.SIGKILL and crashes:
             st = load_state(state_path)   # what the dead runner left
             with open(log_path, "a", encoding="utf-8") as f:
@@ -151,12 +147,50 @@ def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, 
             raise UserError(f"rehearsal of {sheet}: the runner stopped (exit {child.returncode}):\n"
                             + err.strip()[-2000:])
         break
+    if bar is not None:
+        bar.update_from(state_path, log_path)
+        bar.close()
     out = build_report(show, log_path, state_path, wall_s=time.perf_counter() - wall0, runs=runs)
     out["faults_planned"] = [{"show_time_s": round(t, 3), "kind": k} for t, k in plan]
     if report:
         Path(report).parent.mkdir(parents=True, exist_ok=True)
         Path(report).write_text(json.dumps(out, indent=1))
     return out
+
+
+class _Progress:
+    """The rehearsal's tqdm bar: show time done of the total (from the saved state), faults so far."""
+
+    def __init__(self, total_s: float, planned: int):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=round(total_s), unit="s", desc="rehearsal (show time)", dynamic_ncols=True,
+                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} s [{elapsed}<{remaining}]"
+                                   "{postfix}")
+        self.planned, self.faults, self._log_pos = planned, 0, 0
+
+    def update_from(self, state_path, log_path):
+        try:
+            st = load_state(state_path)
+        except UserError:           # a state file being replaced: next time
+            st = None
+        if st is not None:
+            self.bar.update(max(0, min(round(st.show_time), self.bar.total) - self.bar.n))
+        try:
+            with open(log_path, encoding="utf-8") as f:
+                f.seek(self._log_pos)
+                for line in f:
+                    if not line.endswith("\n"):
+                        break
+                    self._log_pos += len(line.encode("utf-8"))
+                    if '"event": "fault"' in line:
+                        self.faults += 1
+        except OSError:
+            pass
+        self.bar.set_postfix_str(f"faults {self.faults} of {self.planned} planned", refresh=True)
+
+    def close(self):
+        self.bar.close()
 
 
 def build_report(show, log_path, state_path, wall_s=None, runs=None) -> dict:
@@ -205,50 +239,12 @@ KILL_JITTER_S = 0.005
 """A crash kills the runner up to this long (wall s) after its show clock passes the crash time."""
 
 
-def persist_arm(sim, workdir):
-    """Make ``sim`` keep its actual pose in ``workdir/arm.npy`` after every controller block.
-
-    A real arm keeps its pose when the laptop dies; so does the rehearsal's simulated arm.
-    The file is memory-mapped and double-buffered (two slots, then the slot number), so a
-    process killed mid-write leaves the previous pose whole; a write costs microseconds.
-    Returns ``sim``.
-    """
-    path = Path(workdir) / ARM_FILE
-    try:      # the same file across runners: never a moment without a whole pose in it
-        mem = np.load(path, mmap_mode="r+")
-        assert mem.shape == (3, 7) and mem.dtype == np.float64
-    except (OSError, ValueError, AssertionError):
-        mem = np.lib.format.open_memmap(path, mode="w+", dtype=np.float64, shape=(3, 7))
-    count = [0]
-    advance = sim._advance
-
-    def write():
-        count[0] += 1
-        slot = 1 + count[0] % 2
-        mem[slot, :6] = sim.q
-        mem[slot, 6] = sim.time
-        mem[0, 0] = slot          # one aligned 8-byte store: the switch to the new pose
-
-    def advance_and_write(*args, **kw):
-        try:
-            return advance(*args, **kw)
-        finally:
-            write()
-
-    sim._advance = advance_and_write
-    sim._arm_memory = mem         # keep the mapping alive with the robot
-    write()
-    return sim
-
-
 def read_arm(workdir) -> list | None:
-    """The simulated arm's last pose (6 floats, rad) kept by :func:`persist_arm`, or None."""
-    try:
-        mem = np.load(Path(workdir) / ARM_FILE, mmap_mode="r")
-        slot = int(mem[0, 0])
-        return [float(x) for x in mem[slot, :6]] if slot in (1, 2) else None
-    except (OSError, ValueError, IndexError):
-        return None
+    """The simulated arm's last pose (6 floats, rad) kept in ``workdir/arm.npy`` by the sim, or None."""
+    from ..robot.sim import read_arm as read
+
+    got = read(Path(workdir) / ARM_FILE)
+    return got[0] if got else None
 
 
 # --- the child -----------------------------------------------------------------------
@@ -291,16 +287,22 @@ def child_main(config_path, crash_at=None, crash_seed=0) -> int:
     saved = load_state(cfg["state"])
     runs = saved.runs if saved else 0
     q0 = read_arm(workdir) or (saved.robot_q if saved and saved.robot_q else None)
+    # the faults the simulated controller still has to play (by their index in the plan)
+    done = set()
+    if Path(cfg["log"]).exists():
+        done = {e["fault_id"] for e in read_log(cfg["log"]) if e.get("event") == "fault" and
+                e.get("fault_id") is not None}
+    faults = [(t, k, i) for i, (t, k) in enumerate(cfg["faults"]) if k != "crash" and i not in done]
 
     started = threading.Event()
 
     def robot():   # a reconnect too finds the arm where it is, not where this process started
-        sim = connect("sim", q0=read_arm(workdir) or q0, realtime=not cfg["fast"], seed=cfg["seed"] * 1000 + runs)
-        return persist_arm(sim, workdir)
+        return connect("sim", q0=read_arm(workdir) or q0, realtime=not cfg["fast"], seed=cfg["seed"] * 1000 + runs,
+                       dancer=SimDancer(cfg["seed"] * 7 + runs), faults=faults,
+                       t0=saved.show_time if saved else 0.0, arm_file=workdir / ARM_FILE, process=True)
 
-    runner = Runner(show, robot, cfg["state"], cfg["log"], auto=True, dancer=SimDancer(cfg["seed"] * 7 + runs),
+    runner = Runner(show, robot, cfg["state"], cfg["log"], auto=True,
                     audio=Player(enabled=True), lighting=Lighting(cfg.get("osc")),
-                    faults=[(t, k) for t, k in cfg["faults"] if k != "crash"],
                     save_every=1.0 if cfg["fast"] else 0.25, durable=not cfg["fast"],
                     on_status=lambda status: started.set())
     if crash_at is not None:
@@ -315,6 +317,8 @@ def child_main(config_path, crash_at=None, crash_seed=0) -> int:
         runner.audio.close()
         if display:
             display.close()
+        if runner.robot is not None:
+            runner.robot.close()
     return 0
 
 

@@ -12,8 +12,18 @@ State (:mod:`~breathless_kit.show.state`) is saved atomically at every change an
 ``save_every`` show seconds; a restarted runner continues from it. Every cue start/end,
 fault, recovery and operator command goes to the JSON-lines show log.
 
-Operator commands (:meth:`Runner.command`, thread-safe): ``go``, ``hold``, ``skip N``
-(±), ``goto N`` (0-based), ``stop``. They take effect at the next sample block.
+Operator commands (:meth:`Runner.command`, safe from any thread at any moment): ``go``,
+``hold``, ``skip N`` (±), ``goto N`` (0-based), ``stop``. ``hold``, ``stop``, ``skip``,
+``goto`` and ``go`` during a cue ask the robot at once (``robot.request_stop()``) to end
+its stream with the jerk-limited ramp (within a period on the driver process); the
+runner then applies the command. The hold's latency (command → first ramp sample) is
+logged with the command (``hold_latency_ms``) and kept in :attr:`Runner.hold_latencies`.
+
+The runner is one state machine: :class:`Phase` (the phases), :data:`TRANSITIONS` (which
+phase may follow which) and :meth:`Runner._to` (the only place the phase changes). The cue
+player (:class:`~breathless_kit.show.sections.CuePlayer`) is given its robot, clock and
+saver explicitly. Robot faults are told apart by their ``kind``
+(:class:`~breathless_kit.robot.RobotFault`).
 """
 from __future__ import annotations
 
@@ -21,11 +31,13 @@ import hashlib
 import queue
 import threading
 import time
+from enum import Enum
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import UserError
+from ..robot.base import RobotFault
 from .audio import Player
 from .compile import PARK, CompiledShow, lint_show, require_clean
 from .lighting import Lighting
@@ -34,6 +46,82 @@ from .state import ShowLog, ShowState, load_state, pending_faults, read_log, sav
 
 MAX_RETRIES = 6
 """Faults in a row on one cue before the runner gives up and stops the show."""
+COMMANDS = ("go", "hold", "skip", "goto", "stop")
+
+
+class Phase(str, Enum):
+    """Where the runner is (saved as its string value)."""
+
+    READY = "ready"        # loaded, nothing played yet
+    WAITING = "waiting"    # at rest, waiting for GO (start of a manual show, end of an open-ended cue)
+    ENTRY = "entry"        # the safe transition to where the cue continues
+    BODY = "body"          # the cue's body plays
+    HELD = "held"          # the operator held: at rest, waiting for GO
+    BLOCKED = "blocked"    # no safe way to the cue from where the arm was left: waiting for GO
+    FAULT = "fault"        # a robot fault: recovering
+    DONE = "done"          # the show ended
+    STOPPED = "stopped"    # the operator stopped the show (or it could not recover)
+
+
+_LIVE = {Phase.ENTRY, Phase.STOPPED, Phase.HELD, Phase.FAULT}
+"""What may follow any phase of a show in progress: (re)entering a cue, a stop, a hold, a fault."""
+TRANSITIONS = {
+    Phase.READY: _LIVE | {Phase.WAITING},
+    Phase.WAITING: _LIVE | {Phase.WAITING, Phase.DONE},
+    Phase.ENTRY: _LIVE | {Phase.BODY, Phase.BLOCKED, Phase.WAITING, Phase.DONE},
+    Phase.BODY: _LIVE | {Phase.WAITING, Phase.DONE},
+    Phase.HELD: _LIVE,
+    Phase.BLOCKED: _LIVE | {Phase.BLOCKED},
+    Phase.FAULT: _LIVE,
+    Phase.DONE: {Phase.ENTRY, Phase.READY},
+    Phase.STOPPED: {Phase.ENTRY, Phase.WAITING},
+}
+"""Which phase may follow which; :meth:`Runner._to` refuses anything else (a bug, not a show event)."""
+
+
+class ShowClock:
+    """The show's position and clock, shared by the runner and its cue player (thread-safe).
+
+    ``position`` s into the current cue's body, ``show_time`` s of show played; ``tick()`` sets
+    the show time from the controller's clock (anchored at start; it runs on through faults)."""
+
+    def __init__(self, state_of, robot_of, lock):
+        self._state, self._robot, self._lock = state_of, robot_of, lock
+        self._anchor = (0.0, 0.0)   # (show_time, robot timestamp) at the last sync
+
+    @property
+    def position(self) -> float:
+        return self._state().position
+
+    @property
+    def show_time(self) -> float:
+        return self._state().show_time
+
+    def moved(self, position=None, show_time=None):
+        with self._lock:
+            s = self._state()
+            if position is not None:
+                s.position = float(position)
+            if show_time is not None:
+                s.show_time = float(show_time)
+
+    def sync(self):
+        self._anchor = (self._state().show_time, self._robot().state().timestamp)
+
+    def now(self, robot_time=None) -> float:
+        show0, r0 = self._anchor
+        r = self._robot().state().timestamp if robot_time is None else robot_time
+        if r < r0:   # a controller that restarted its clock: continue from the last known show time
+            self._anchor = (self._state().show_time, r)
+            return self._state().show_time
+        return show0 + (r - r0)
+
+    def tick(self, robot_time=None):
+        try:
+            now = self.now(robot_time)
+        except Exception:  # noqa: BLE001 - a faulted robot: keep the last known show time
+            return
+        self.moved(show_time=now)
 
 
 def show_digest(show: CompiledShow) -> str:
@@ -45,25 +133,25 @@ def show_digest(show: CompiledShow) -> str:
     return h.hexdigest()[:16]
 
 
-class Runner(CuePlayer):
+class Runner:
     """Runs a compiled show on a robot.
 
     Parameters
     ----------
     show : CompiledShow
-    robot : a :class:`~breathless_kit.robot.Robot` (or a zero-argument factory returning one)
+    robot : a :class:`~breathless_kit.robot.Robot` (or a zero-argument factory returning one).
+        Rehearsal and stage differ by the robot alone: ``connect("sim", dancer=…, faults=…)``
+        scripts the dancer and the faults inside the simulated robot.
     state_path, log_path : where the state (JSON) and the show log (JSON lines) live
     auto : start without GO and run open-ended cues for their planned length
-    dancer : rehearsal only — an object whose ``before(kind, robot, seconds)`` plays the
-        dancer's part on the simulated robot (guiding, pushing)
     audio, lighting : a :class:`~breathless_kit.show.audio.Player` / :class:`Lighting`
-    faults : rehearsal only — ``[(show_time_s, kind), …]`` to inject into the sim robot
     save_every : show seconds between position saves; durable : fsync each save
     profile : safety profile name
+    on_status : called with :meth:`status` after every save
     """
 
-    def __init__(self, show: CompiledShow, robot, state_path, log_path=None, *, auto=False, dancer=None,
-                 audio=None, lighting=None, faults=(), save_every=0.5, durable=True, profile="stage",
+    def __init__(self, show: CompiledShow, robot, state_path, log_path=None, *, auto=False,
+                 audio=None, lighting=None, save_every=0.5, durable=True, profile="stage",
                  on_status=None):
         self.show = show
         self._factory = robot if callable(robot) and not hasattr(robot, "play") else None
@@ -71,10 +159,8 @@ class Runner(CuePlayer):
         self.state_path = Path(state_path)
         self.log = log_path if isinstance(log_path, ShowLog) else ShowLog(log_path)
         self.auto = auto
-        self.dancer = dancer
         self.audio = audio if audio is not None else Player(enabled=False)
         self.lighting = lighting if lighting is not None else Lighting()
-        self.faults = sorted((float(t), k) for t, k in faults)
         self.save_every = save_every
         self.durable = durable
         self.profile = profile
@@ -83,20 +169,53 @@ class Runner(CuePlayer):
         self.commands: queue.Queue = queue.Queue()
         self.interrupt = threading.Event()
         self.state = ShowState()
-        self._show_anchor = (0.0, 0.0)   # (show_time, robot timestamp) at the last sync
-        self._next_save = 0.0
         self._lock = threading.Lock()
+        self.clock = ShowClock(lambda: self.state, lambda: self.robot, self._lock)
+        self.player = CuePlayer(show, robot=lambda: self.robot, clock=self.clock, saver=self._save, log=self.log,
+                                audio=self.audio, lighting=self.lighting, stop=self.interrupt,
+                                after_stop=self._check_commands, recordings=self.state_path, profile=profile,
+                                save_every=save_every)
         self.stopped = False
+        self.hold_latencies: list[float] = []   # s, command → first ramp sample, per hold that stopped a stream
+        self._has_started = False
+        self._started = None           # the resume kind start() found
+        self._fresh = self._was_stopped = False
         self._unrecovered: list = []   # faults (and crashes) not yet followed by a successful resume
         self._rest_q = None            # where the arm came to rest after the last fault (rad), for the jump
+        self._command_stamp = None     # perf_counter() of the last command that asked the robot to stop
+
+    # -- the state machine ---------------------------------------------------------------
+    def _to(self, phase: Phase, **fields):
+        """The one place the phase changes (checked against :data:`TRANSITIONS`); saves the state."""
+        phase = Phase(phase)
+        with self._lock:
+            now = Phase(self.state.phase)
+            if phase not in TRANSITIONS[now]:
+                raise RuntimeError(f"runner: no transition {now.value} → {phase.value} (a bug in the kit)")
+            self.state.phase = phase.value
+            for k, v in fields.items():
+                setattr(self.state, k, v)
+        self._save()
+
+    @property
+    def phase(self) -> Phase:
+        return Phase(self.state.phase)
 
     # -- operator ---------------------------------------------------------------------
     def command(self, name: str, arg=None):
-        """Queue an operator command (``go``, ``hold``, ``skip``, ``goto``, ``stop``) from any thread."""
-        if name not in ("go", "hold", "skip", "goto", "stop"):
+        """An operator command (``go``, ``hold``, ``skip``, ``goto``, ``stop``), from any thread at
+        any moment: returns at once. A command that ends the cue now playing asks the robot to
+        start its stop ramp immediately; the runner applies the command after the ramp."""
+        if name not in COMMANDS:
             raise UserError(f"unknown command {name!r}; use go, hold, skip N, goto N or stop")
-        self.commands.put((name, arg))
+        self.commands.put((name, arg, time.perf_counter()))
         self.interrupt.set()
+        robot = self.robot
+        if robot is not None and self.state.phase in (Phase.ENTRY.value, Phase.BODY.value):
+            try:
+                robot.request_stop()
+            except Exception:  # noqa: BLE001 - a robot in trouble: the runner sees it itself
+                pass
 
     def status(self) -> dict:
         """What the cue display shows: current and next cue, notes, lighting, countdown (s)."""
@@ -119,33 +238,33 @@ class Runner(CuePlayer):
         """Run (or resume) the show to its end or a stop; returns the final state."""
         resume_kind = self.start()
         if (self._fresh or self._was_stopped) and not self.auto:
-            self._set(phase="waiting")
+            self._to(Phase.WAITING)
             if not self._wait_for_go():
-                return self._finish("stopped")
+                return self._finish(Phase.STOPPED)
         self._loop(resume_kind)
         if not self.stopped:
-            return self._finish("done")
+            return self._finish(Phase.DONE)
         return self.state
 
     def start(self):
         """Load the saved state (or a fresh one), lint, connect; returns the resume kind (or None)."""
-        if getattr(self, "_has_started", False):
+        if self._has_started:
             return None
         self._has_started = True
         saved = load_state(self.state_path)
         if saved is not None and saved.sheet_digest != self.digest:
             raise UserError(f"{self.state_path}: this state belongs to another version of the show; "
                             "delete it (or use --restart) to start from the top")
-        fresh = saved is None or saved.phase == "done"
+        fresh = saved is None or saved.phase == Phase.DONE.value
         self.state = ShowState(sheet_digest=self.digest) if fresh else saved
         self.state.runs += 1
-        crashed = not fresh and self.state.phase not in ("ready", "stopped")
-        self._fresh, self._was_stopped = fresh, self.state.phase == "stopped"
-        if self._was_stopped:
-            self.state.phase = "entry"
+        crashed = not fresh and self.state.phase not in (Phase.READY.value, Phase.STOPPED.value)
+        self._fresh, self._was_stopped = fresh, self.state.phase == Phase.STOPPED.value
+        if self._was_stopped:     # loading, not a transition: a stopped show resumes at its cue
+            self.state.phase = Phase.ENTRY.value
         self._preflight()
         self._connect()
-        self._sync_clock()
+        self.clock.sync()
         self.log.write("runner_start", run=self.state.runs, cue=self.state.cue, position=self.state.position,
                        show_time=self.state.show_time, resumed=not fresh)
         if self.state.wall_start is None:
@@ -158,7 +277,6 @@ class Runner(CuePlayer):
                            position=round(self.state.position, 3), show_time=round(self.state.show_time, 3),
                            message="the previous runner ended without closing the show")
             self._unrecovered.append("crash")
-        self._schedule_faults()
         try:
             self.audio.prepare()
         except Exception as e:  # noqa: BLE001 - no sound device: the show goes on without music
@@ -180,7 +298,7 @@ class Runner(CuePlayer):
     def play_cue(self, index: int) -> ShowState:
         """Play one cue (the live-show notebook's cells): go to ``index``, play it, stop there."""
         resume_kind = self.start()
-        if index != self.state.cue or self.state.phase in ("done", "stopped"):
+        if index != self.state.cue or self.state.phase in (Phase.DONE.value, Phase.STOPPED.value):
             self._advance(index)
             resume_kind = None
         self._loop(resume_kind, stop_after=index)
@@ -195,10 +313,7 @@ class Runner(CuePlayer):
             except _Command as c:
                 resume_kind = self._handle(c.name, c.arg)
                 continue
-            except Exception as e:
-                from ..robot.base import RobotFault
-                if not isinstance(e, RobotFault) and type(e).__name__ != "GovernorFault":
-                    raise
+            except RobotFault as e:
                 retries += 1
                 resume_kind = self._fault(e, retries)
                 continue
@@ -226,34 +341,6 @@ class Runner(CuePlayer):
         if self.robot is None:
             self.robot = self._factory()
 
-    def _sync_clock(self):
-        self._show_anchor = (self.state.show_time, self.robot.state().timestamp)
-
-    def _clock(self, robot_time=None) -> float:
-        """Show seconds from the controller's clock (anchored at start; it runs on through faults)."""
-        show0, r0 = self._show_anchor
-        r = self.robot.state().timestamp if robot_time is None else robot_time
-        if r < r0:   # a controller that restarted its clock: continue from the last known show time
-            self._show_anchor = (self.state.show_time, r)
-            return self.state.show_time
-        return show0 + (r - r0)
-
-    def _schedule_faults(self):
-        done = set(self.state.extra.get("faults_done", []))
-        if not hasattr(self.robot, "inject"):
-            return
-        now_r = self.robot.state().timestamp
-        for k, (t, kind) in enumerate(self.faults):
-            if k in done or kind == "crash":
-                continue
-            self.robot.inject(kind, at_time=now_r + max(0.0, t - self.state.show_time))
-
-    def _set(self, **fields):
-        with self._lock:
-            for k, v in fields.items():
-                setattr(self.state, k, v)
-        self._save()
-
     def _save(self):
         try:
             q = self.robot.state().q.tolist() if self.robot is not None else self.state.robot_q
@@ -272,25 +359,26 @@ class Runner(CuePlayer):
         except Exception:  # noqa: BLE001 - a robot still faulted
             return None
 
-    def _advance(self, cue: int):
-        self._set(cue=int(cue), position=0.0, phase="entry")
+    def _advance(self, cue: int, phase: Phase = Phase.ENTRY):
+        self._to(phase, cue=int(cue), position=0.0)
 
-    def _finish(self, phase: str) -> ShowState:
+    def _finish(self, phase: Phase) -> ShowState:
         self.audio.stop()
-        self.log.write("show_end", phase=phase, show_time=round(self.state.show_time, 3),
+        self.log.write("show_end", phase=Phase(phase).value, show_time=round(self.state.show_time, 3),
                        wall_s=round(time.time() - (self.state.wall_start or time.time()), 3))
-        self._set(phase=phase)
+        self._to(phase)
         return self.state
 
     def _check_commands(self):
         if self.interrupt.is_set() or not self.commands.empty():
             try:
-                name, arg = self.commands.get_nowait()
+                name, arg, stamp = self.commands.get_nowait()
             except queue.Empty:
                 self.interrupt.clear()
                 return
             if self.commands.empty():
                 self.interrupt.clear()
+            self._command_stamp = stamp
             raise _Command(name, arg)
 
     def _wait_for_go(self, leave_on_jump: bool = False):
@@ -298,7 +386,7 @@ class Runner(CuePlayer):
 
         Skip and goto move the show and wait on, or, with ``leave_on_jump``, return None."""
         while True:
-            name, arg = self.commands.get()
+            name, arg, _ = self.commands.get()
             self.interrupt.clear()
             self.log.write("command", command=name, arg=arg, cue=self.state.cue)
             if name == "go":
@@ -306,32 +394,40 @@ class Runner(CuePlayer):
             if name == "stop":
                 return False
             if name in ("skip", "goto"):
-                self._jump(name, arg)
+                self._jump(name, arg, phase=self.phase)
                 if leave_on_jump:
                     return None
             # hold: the arm is already holding still; wait on
 
-    def _jump(self, name, arg):
+    def _jump(self, name, arg, phase: Phase = Phase.ENTRY):
         n = len(self.show.plans)
         target = self.state.cue + int(arg or 1) if name == "skip" else int(arg)
         target = int(np.clip(target, 0, n - 1))
         self.log.write("cue_end", cue=self.state.cue, label=self.show.plans[self.state.cue].cue.label,
                        completed=False, reason=name, show_time=round(self.state.show_time, 3))
-        self._advance(target)
+        self._advance(target, phase if phase in TRANSITIONS[self.phase] else Phase.ENTRY)
 
     def _handle(self, name, arg):
         """Apply an operator command caught mid-cue; returns the resume kind for the next attempt."""
-        self.log.write("command", command=name, arg=arg, cue=self.state.cue, position=round(self.state.position, 3))
+        latency = self.robot.hold_latency_s if self.robot is not None else None
+        extra = {}
+        if latency is not None:
+            self.robot.hold_latency_s = None
+            extra["hold_latency_ms"] = round(latency * 1e3, 3)
+            if name == "hold":
+                self.hold_latencies.append(latency)
+        self.log.write("command", command=name, arg=arg, cue=self.state.cue, position=round(self.state.position, 3),
+                       **extra)
         if name == "stop":
             self.stopped = True
-            self._finish("stopped")
+            self._finish(Phase.STOPPED)
             return None
         if name == "hold":
-            self._set(phase="held")
+            self._to(Phase.HELD)
             self.audio.stop()
             if not self._wait_for_go():
                 self.stopped = True
-                self._finish("stopped")
+                self._finish(Phase.STOPPED)
             return "hold"
         if name == "go":   # GO during a cue: end it now, on to the next
             self.log.write("cue_end", cue=self.state.cue, label=self.show.plans[self.state.cue].cue.label,
@@ -343,7 +439,7 @@ class Runner(CuePlayer):
 
     def _fault(self, e, retries):
         """Log a fault, recover the robot (reconnecting if need be); returns the resume kind."""
-        kind = _fault_kind(e)
+        kind = e.kind
         position = self.state.position
         steps, failures = None, []
         if retries <= MAX_RETRIES:
@@ -355,69 +451,74 @@ class Runner(CuePlayer):
                     failures.append(str(err).splitlines()[0])
                     time.sleep(0.0 if self.auto else 0.5 * (attempt + 1))
                     if self._factory and attempt >= 1:
+                        try:
+                            self.robot.close()
+                        except Exception:  # noqa: BLE001 - the old robot is being replaced because it failed
+                            pass
                         self.robot = self._factory()
-        self._tick()      # the controller's clock ran on through the fault: when it happened
+        self.clock.tick()      # the controller's clock ran on through the fault: when it happened
         now = self.state.show_time
-        fid = self._match_fault(kind, now)
+        fid = e.fault_id if e.injected else None
+        if fid is not None:
+            done = self.state.extra.setdefault("faults_done", [])
+            if fid not in done:
+                done.append(fid)
         self._rest_q = self._measured_q() if steps is not None else None
         self.log.write("fault", kind=kind, message=str(e).splitlines()[0], cue=self.state.cue,
-                       position=round(position, 3), show_time=round(now, 3), injected=fid is not None, fault_id=fid,
+                       position=round(position, 3), show_time=round(now, 3), injected=bool(e.injected), fault_id=fid,
                        q_rest=None if self._rest_q is None else np.round(self._rest_q, 6).tolist())
         for k, msg in enumerate(failures):
             self.log.write("recover_failed", kind=kind, attempt=k + 1, message=msg)
         if steps is not None:
             self.log.write("recover_steps", kind=kind, steps=list(steps or []), attempt=len(failures) + 1)
         self._unrecovered.append(kind)
-        self._set(phase="fault")
+        self._to(Phase.FAULT)
         if steps is None:
             self.stopped = True
-            self._finish("stopped")
+            self._finish(Phase.STOPPED)
             raise UserError(f"cue {self.state.cue + 1}: {retries} fault(s) in a row ({kind}) and the robot does "
                             "not recover; the show is stopped at this cue: check the robot, then run the show "
                             "again to resume here") from e
         return kind
-
-    def _match_fault(self, kind, now):
-        done = self.state.extra.setdefault("faults_done", [])
-        for k, (t, fk) in enumerate(self.faults):
-            if k not in done and fk == kind and t <= now + 0.5:
-                done.append(k)
-                return k
-        return None
 
     # -- one cue ------------------------------------------------------------------------
     def _play_cue(self, plan, resume_kind) -> bool:
         """Play ``plan`` from the saved position; True when the cue is complete."""
         cue = plan.cue
         s = self.state
-        fresh_start = s.position <= 0 and resume_kind is None and s.phase in ("entry", "ready", "waiting")
+        fresh_start = s.position <= 0 and resume_kind is None and s.phase in (
+            Phase.ENTRY.value, Phase.READY.value, Phase.WAITING.value)
         if fresh_start:
             self.log.write("cue_start", cue=cue.index, label=cue.label, kind=cue.kind, row=cue.row,
                            planned_s=round(plan.body_duration, 3), show_time=round(s.show_time, 3))
-            self._start_media(cue)
+            self.player._start_media(cue)
         self._check_commands()
         # the entry: a safe transition from wherever the arm is to where the cue continues
-        target = self._target(plan, s.position)
+        target = self.player._target(plan, s.position)
         before = self.robot.state()
-        self._set(phase="entry")
+        self._to(Phase.ENTRY)
         try:
             stats = self.robot.move_to(target)
+            if stats.stopped_early:      # an operator command stopped the transition: apply it
+                self._check_commands()
+                return self._play_cue(plan, resume_kind)
+        except RobotFault:
+            raise
         except UserError as e:
-            from ..robot.base import RobotFault
-            if isinstance(e, RobotFault) or self.auto:
+            if self.auto:
                 raise
             # no safe way from where the arm was left: the operator frees it (pendant), then GO
             self.log.write("entry_blocked", cue=cue.index, message=str(e).splitlines()[0])
-            self._set(phase="blocked")
+            self._to(Phase.BLOCKED)
             if not self._wait_for_go():
                 self.stopped = True
-                self._finish("stopped")
+                self._finish(Phase.STOPPED)
                 return False
             if self.state.cue != cue.index:   # the operator skipped away from it
                 return False
             return self._play_cue(plan, resume_kind or "blocked")
         first = np.asarray(stats.q_sent[0] if stats.samples_sent and stats.q_sent is not None else target)
-        self._tick()
+        self.clock.tick()
         if resume_kind is not None:
             # the jump: the first command after the fault against where the arm really is — measured
             # just now and where it came to rest after the fault (after its own deceleration)
@@ -430,35 +531,27 @@ class Runner(CuePlayer):
             for k in self._unrecovered:   # back on track: every fault since the last good resume
                 self.log.write("recovered", kind=k, cue=cue.index)
             self._unrecovered.clear()
-        self._set(phase="body")
+        self._to(Phase.BODY)
         kind = cue.kind
         if kind in ("teach",):
-            self._teach(plan)
+            self.player._teach(plan)
         elif kind in ("force_hold", "tug_of_war", "wait_for_tap"):
-            self._interactive(plan)
+            self.player._interactive(plan)
         else:
-            self._stream_body(plan)
+            self.player._stream_body(plan)
         self.log.write("cue_end", cue=cue.index, label=cue.label, completed=True, reason="done",
                        show_time=round(s.show_time, 3))
         return self._after_body(plan)
 
-    def _tick(self, robot_time=None):
-        try:
-            now = self._clock(robot_time)
-        except Exception:  # noqa: BLE001 - a faulted robot: keep the last known show time
-            return
-        with self._lock:
-            self.state.show_time = now
-
     def _after_body(self, plan) -> bool:
         """At the end of a body: auto-advance, or hold for GO (open-ended cues, manual mode)."""
         if plan.cue.open_ended and not self.auto:
-            self._set(phase="waiting")
+            self._to(Phase.WAITING)
             self.log.write("waiting_for_go", cue=plan.cue.index)
             go = self._wait_for_go(leave_on_jump=True)
             if go is False:
                 self.stopped = True
-                self._finish("stopped")
+                self._finish(Phase.STOPPED)
             return bool(go)      # a skip or goto left the cue (False): the show is already there
         return True
 
@@ -467,12 +560,6 @@ class _Command(Exception):
     def __init__(self, name, arg):
         super().__init__(name)
         self.name, self.arg = name, arg
-
-
-def _fault_kind(e) -> str:
-    name = type(e).__name__
-    return {"ProtectiveStop": "protective_stop", "ConnectionLost": "disconnect", "RobotTimeout": "timeout",
-            "GovernorFault": "governor", "EmergencyStop": "emergency_stop"}.get(name, name)
 
 
 def _cue_view(plan) -> dict | None:
@@ -488,4 +575,4 @@ def _mmss(seconds: float) -> str:
     return f"{s // 60}:{s % 60:02d}" if s < 3600 else f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
 
 
-__all__ = ["Runner", "reentry", "segments", "show_digest", "PARK"]
+__all__ = ["Runner", "Phase", "TRANSITIONS", "ShowClock", "reentry", "segments", "show_digest", "PARK"]

@@ -66,7 +66,32 @@ def replay(q, seconds: float, rate: float = 500.0):
 
 
 class CuePlayer:
-    """The runner's cue-playing half (a mixin: it uses the runner's robot, state, log and lock)."""
+    """Plays cues on a robot, given everything it uses explicitly:
+
+    robot : a zero-argument callable returning the robot now in use (a recovery may replace it)
+    clock : the show clock (:class:`~breathless_kit.show.runner.ShowClock`): ``position`` and
+        ``show_time`` (read), ``moved(position=…, show_time=…)`` (write), ``tick()`` (from the robot)
+    saver : a zero-argument callable that saves the state (and tells the display)
+    log, audio, lighting : the show log, the music player, the lighting desk
+    stop : the event that ends a stream early (an operator command); ``after_stop()`` is called
+        when a stream ended early (the runner raises the command there)
+    recordings : the path whose name the teach recordings are saved beside
+    """
+
+    def __init__(self, show, *, robot, clock, saver, log, audio, lighting, stop, after_stop, recordings,
+                 profile="stage", save_every=0.5):
+        self.show, self._robot, self.clock, self._save = show, robot, clock, saver
+        self.log, self.audio, self.lighting = log, audio, lighting
+        self.interrupt, self._after_stop, self.state_path = stop, after_stop, Path(recordings)
+        self.profile, self.save_every = profile, save_every
+        self._next_save = 0.0
+
+    @property
+    def robot(self):
+        return self._robot()
+
+    def _tick(self):
+        self.clock.tick()
 
     def _target(self, plan, position):
         if plan.cue.kind == "teach" and position > 0 and self._recording(plan) is not None:
@@ -95,7 +120,7 @@ class CuePlayer:
         rate = self.show.rate
         edges = segments(plan, rate)
         for a, b in zip(edges[:-1], edges[1:]):
-            p = self.state.position
+            p = self.clock.position
             if b <= p + 0.5 / rate and b < edges[-1]:
                 continue
             if p > a + 0.5 / rate:                  # resuming inside this segment: blend in from rest
@@ -105,20 +130,17 @@ class CuePlayer:
                 t = np.arange(int(round(start * rate)), int(round(b * rate)) + 1) / rate
                 q = plan.body(t)
             self._stream(t, q, 0.0)
-            with self._lock:
-                self.state.position = float(b)
+            self.clock.moved(position=float(b))
 
     def _stream(self, t, q, offset):
         """Play ``(t, q)`` as one stream; the position in the cue is ``offset + t_i`` (s)."""
-        t0_show = self.state.show_time
+        t0_show = self.clock.show_time
         self._next_save = offset + t[0] + self.save_every
         dt = 1.0 / self.show.rate
 
         def on_sample(i, ti, qi):
             if ti + offset >= self._next_save:
-                with self._lock:
-                    self.state.position = float(ti + offset)
-                    self.state.show_time = t0_show + (i + 1) * dt
+                self.clock.moved(position=float(ti + offset), show_time=t0_show + (i + 1) * dt)
                 self._next_save = ti + offset + self.save_every
                 self._save()
 
@@ -129,23 +151,20 @@ class CuePlayer:
             raise
         self._played(t, offset, stats, t0_show)
         if stats.stopped_early:
-            self._check_commands()
+            self._after_stop()
 
     def _played(self, t, offset, stats, t0_show):
         """After a stream (complete, stopped or faulted): position and show time from what was sent."""
         sent = getattr(stats, "samples_sent", 0) or 0
-        with self._lock:
-            if sent:
-                self.state.position = float(t[min(sent, len(t)) - 1] + offset)
-                self.state.show_time = t0_show + sent / self.show.rate
+        if sent:
+            self.clock.moved(position=float(t[min(sent, len(t)) - 1] + offset),
+                             show_time=t0_show + sent / self.show.rate)
         self._tick()
         self._save()
 
     def _interactive(self, plan):
         cue, r = plan.cue, self.robot
         seconds = plan.body_duration
-        if self.dancer is not None:
-            self.dancer.before(cue.kind, r, seconds)
         if cue.kind == "force_hold":
             r.force_hold(seconds, damping=cue.material.args.get("damping", 0.2))
         elif cue.kind == "tug_of_war":
@@ -155,8 +174,7 @@ class CuePlayer:
             self.log.write("tap", cue=cue.index, tapped=ev is not None,
                            waited_s=None if ev is None else round(ev.waited_s, 3),
                            force_n=None if ev is None else round(ev.force, 2))
-        with self._lock:
-            self.state.position = plan.body_duration
+        self.clock.moved(position=plan.body_duration)
         self._tick()
         self._save()
 
@@ -175,7 +193,7 @@ class CuePlayer:
 
     def _replay_index(self, plan, t):
         seconds = plan.cue.material.args.get("seconds", 10.0)
-        k0 = int(round(max(0.0, self.state.position - seconds) * self.show.rate))
+        k0 = int(round(max(0.0, self.clock.position - seconds) * self.show.rate))
         return min(k0, len(t) - 1)
 
     def _teach(self, plan):
@@ -184,8 +202,6 @@ class CuePlayer:
         cue, r = plan.cue, self.robot
         seconds = cue.material.args.get("seconds", 10.0)
         if self._recording(plan) is None:
-            if self.dancer is not None:
-                self.dancer.before("teach", r, seconds)
             t, q = r.teach(seconds)
             t, q = clean_recording(t, q)
             tr, qr = replay(q, plan.body_duration - seconds, self.show.rate)
@@ -196,8 +212,7 @@ class CuePlayer:
             np.save(self._rec_path(plan), np.column_stack([np.arange(len(q)) / self.show.rate, q]))
             self.log.write("teach_recorded", cue=cue.index, seconds=round(len(q) / self.show.rate, 3), ok=ok,
                            findings=[f.hint for f in report.findings[:5]])
-            with self._lock:
-                self.state.position = seconds
+            self.clock.moved(position=seconds)
             self._tick()
             self._save()
         t, q = self._replay(plan)
@@ -211,6 +226,5 @@ class CuePlayer:
         self.robot.move_to(q[0])
         self._tick()
         self._stream(t, q, seconds)
-        with self._lock:
-            self.state.position = plan.body_duration
+        self.clock.moved(position=plan.body_duration)
         self._save()

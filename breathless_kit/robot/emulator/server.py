@@ -157,6 +157,7 @@ class Emulator:
             if cmd_reg not in values:
                 return
             cmd = int(values[cmd_reg])
+            c.feed_watchdog()
             if cmd == 11:
                 c.servo_packages += 1
             args = decode_args(cmd, _Shifted(c.in_int, c.offset), _Shifted(c.in_double, c.float_offset))
@@ -305,7 +306,7 @@ class Emulator:
                 "program": c.program.name if c.program else None,
                 "int_offset": c.offset, "stalled": self.stalled, "sessions": len(self.sessions),
                 "received": dict(self.received), "servoj_last": self.servoj_last,
-                "overruns": self.overruns, "input_int": list(c.in_int), "input_double": list(c.in_double),
+                "overruns": self.overruns, "watchdog_hz": c.watchdog_hz, "input_int": list(c.in_int), "input_double": list(c.in_double),
             }
 
 

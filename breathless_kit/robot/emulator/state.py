@@ -13,6 +13,19 @@ the status back to 1.
 
 Limits as on the controller: a joint beyond ±2π or a commanded speed above
 π rad/s raises a protective stop.
+
+The watchdog, as ``../shared/docs/ur-controller-protocol.md`` ("Watchdog, and a client
+that vanishes") describes the controller: ``setWatchdog(f)`` (command 35, action
+``"stop"``) arms it; from then on every RTDE input package that writes the command
+register (every command, and ``kickWatchdog()``, which writes command 0) feeds it
+(:meth:`Controller.feed_watchdog`). When no such update has come for ``1/f`` s while the
+program plays, the controller stops the program — a program stop, not a protective stop:
+``runtime_state`` becomes STOPPED, servoing, force and teach mode end, the arm
+decelerates to rest at :data:`PROGRAM_STOP_DECELERATION` on its fastest joint and holds,
+the watchdog is removed, and the client's next command fails until the script is uploaded
+again. The event log gets ``watchdog``/``stop`` (with the silence measured) and then
+``watchdog``/``at_rest`` when the arm has stopped. Without a watchdog, a client that
+vanishes mid-stream leaves the arm at its last target (the servo law pulls it there).
 """
 from __future__ import annotations
 
@@ -39,6 +52,8 @@ SAFETY_NAMES = {NORMAL: "NORMAL", PROTECTIVE_STOP: "PROTECTIVE_STOP",
                 ROBOT_EMERGENCY_STOP: "ROBOT_EMERGENCY_STOP"}
 
 PROTECTIVE_DECELERATION = 20.0  # rad/s² on the fastest joint
+PROGRAM_STOP_DECELERATION = PROTECTIVE_DECELERATION / 4
+"""rad/s² on the fastest joint when the program stops (dashboard stop, command 255, the watchdog)."""
 FT_BIAS = np.array([1.5, -0.8, 2.0, 0.05, -0.02, 0.01])  # N, Nm: what zeroFtSensor removes
 
 
@@ -86,6 +101,9 @@ class Controller:
         self.rng = np.random.default_rng(seed)
         self.on_event = on_event or (lambda event: None)
         self.counts: dict[str, int] = {}
+        self.watchdog_hz = 0.0     # 0: no watchdog armed
+        self.last_input = 0.0      # controller time of the last input package with the command register
+        self.watchdog_braking = False
         self._pose_key, self._pose = None, ()
 
     # ----- time and registers ------------------------------------------------------
@@ -144,13 +162,32 @@ class Controller:
         return self.runtime_state == PLAYING
 
     def stop_program(self):
-        """Dashboard ``stop`` or command 255: the program ends, the arm brakes."""
+        """Dashboard ``stop``, command 255 or the watchdog: the program ends, the arm brakes."""
         self.runtime_state = STOPPED
         self.executing = False
         self.blocking = False
         self.in_force_mode = False
+        self.watchdog_hz = 0.0     # all watchdogs are removed when the program stops
         if self.mode not in ("idle", "stop"):
-            self._begin_stop(PROTECTIVE_DECELERATION / 4)
+            self._begin_stop(PROGRAM_STOP_DECELERATION)
+
+    def feed_watchdog(self):
+        """An RTDE input package wrote the command register (a command, or kickWatchdog)."""
+        self.last_input = self.time
+
+    def _check_watchdog(self):
+        if self.watchdog_hz <= 0 or self.runtime_state != PLAYING:
+            return
+        silence = self.time - self.last_input
+        if silence > 1.0 / self.watchdog_hz:
+            self.on_event({"kind": "watchdog", "name": "stop",
+                           "args": {"min_frequency": self.watchdog_hz, "silence_s": round(silence, 6),
+                                    "qd_max": float(np.abs(self.qd).max()), "mode": self.mode}})
+            self.stop_program()
+            if self.mode == "stop":
+                self.watchdog_braking = True
+            else:
+                self.on_event({"kind": "watchdog", "name": "at_rest", "args": {"q": self.q.tolist()}})
 
     def power_on(self):
         if self.safety_mode != ROBOT_EMERGENCY_STOP and self.robot_mode == POWER_OFF:
@@ -285,6 +322,9 @@ class Controller:
             self.mode = "teach"
         elif cmd == 19:  # endTeachMode: brake whatever the hand left moving
             self._begin_stop(PROTECTIVE_DECELERATION)
+        elif cmd == 35:  # setWatchdog: rtde_set_watchdog(..., f, "stop")
+            self.watchdog_hz = max(float(args["min_frequency"]), 0.0)
+            self.last_input = self.time
         elif cmd == 20:  # forceModeSetDamping
             self.damping = min(max(args["damping"], 0.0), 1.0)
         elif cmd == STOP_SCRIPT:
@@ -319,6 +359,7 @@ class Controller:
     def step(self):
         """Advance one period: the script reads its registers, then the arm moves."""
         self.ticks += 1
+        self._check_watchdog()
         self._script_tick()
         dt, qd_prev = self.dt, self.qd
         mode = self.mode
@@ -355,6 +396,9 @@ class Controller:
             self.q = self.q + self.qd * dt
             if not np.any(self.qd):
                 self.mode = "idle"
+                if self.watchdog_braking:
+                    self.watchdog_braking = False
+                    self.on_event({"kind": "watchdog", "name": "at_rest", "args": {"q": self.q.tolist()}})
         elif mode in ("teach", "force"):
             guided = self.time < self.guide_until
             qd = self.guide_qd if guided else np.zeros(6)

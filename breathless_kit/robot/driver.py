@@ -1,0 +1,518 @@
+"""The driver process: the robot backend in a process of its own, supervised by :class:`DriverRobot`.
+
+ur_rtde 1.6.5 can abort its whole process (SIGABRT inside ``servoJ`` when the link drops
+mid-call). So ``connect("ur:HOST")`` (and ``connect("sim", realtime=True)``, or any
+robot with ``process=True``) runs the backend — the ur_rtde client, its 500 Hz
+``initPeriod``/``waitPeriod`` loop and the safety governor — in a child process, and hands
+back a :class:`DriverRobot`: the same :class:`~breathless_kit.robot.base.Robot` interface,
+whose process (the show runner, a notebook kernel) survives the driver.
+
+The channel (see :func:`driver_main`):
+
+- a duplex pipe for requests and replies. ``play`` sends the trajectory ahead in blocks
+  (:data:`AHEAD_S` beyond what the driver reports as sent); the driver governs and streams
+  it and reports progress (samples sent) every few periods, then the stream's
+  :class:`~breathless_kit.robot.base.StreamStats` or the fault, whole (faults pickle);
+- a small shared-memory block the driver rewrites every few periods: the robot state
+  (q, qd, TCP force, modes, controller time, the fault in force), so ``state()`` never
+  waits for the driver; and the stop request: :meth:`DriverRobot.request_stop` writes its
+  time stamp there from any thread, the driver's stream checks it every period and
+  starts the jerk-limited ramp in the next (``hold_latency_s`` = request → first ramp
+  sample, both on the system-wide monotonic clock).
+
+Supervision: every wait on the driver watches its end of the channel (closed by the kernel
+when the process dies) and the process itself, so a dead
+driver (SIGABRT, SIGSEGV, SIGKILL) is seen at once (within :data:`WATCH_S`) and raises
+:class:`~breathless_kit.robot.base.DriverCrash` (``robot.last_crash`` says how it died and
+when it was seen). ``recover()`` then starts a new driver process — a new ur_rtde client
+that connects, uploads the control script and recovers the controller through the
+dashboard as after any fault (the sim: a new simulated controller where the arm was) —
+and the caller resumes through a safe transition from the measured pose, as after any
+fault. The driver enables the controller's watchdog (``watchdog`` Hz, default
+:data:`WATCHDOG_HZ`) and feeds it every period, so when the driver dies the controller
+stops the program and the arm decelerates to rest by itself. The driver ends with its
+parent: a closed pipe stops the arm and ends the process.
+"""
+from __future__ import annotations
+
+import mmap
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from multiprocessing.connection import Connection, wait
+
+import numpy as np
+
+from ..errors import UserError
+from .base import DT, FAULT_KINDS, DriverCrash, Robot, RobotFault, RobotState, StreamStats, check_trajectory
+
+IN_DRIVER = False
+"""True inside a driver process (the simulated robot's ``driver_crash`` fault needs one)."""
+
+WATCHDOG_HZ = 10.0
+"""The controller stops the program after 1/WATCHDOG_HZ s (100 ms) without an update from the driver."""
+AHEAD_S = 0.5
+"""How far ahead of the driver's progress the trajectory is sent (s)."""
+WATCH_S = 0.02
+"""Longest wait (s) between checks of the driver process while a request runs."""
+IDLE_S = 0.004
+"""The idle driver publishes the state and feeds the watchdog this often (s)."""
+START_TIMEOUT_S = 60.0
+
+# shared-memory layout (float64 slots)
+_SEQ, _Q, _QD, _F, _RMODE, _SMODE, _TS, _FAULT, _HOLD, _CRASH, _SIZE = 0, 1, 7, 13, 19, 20, 21, 22, 23, 24, 32
+_KINDS = sorted(FAULT_KINDS)
+
+
+# --- the parent side ----------------------------------------------------------------------
+
+class DriverRobot(Robot):
+    """A robot backend in a supervised driver process; see the module docstring.
+
+    ``robot`` is the robot string (``"sim"`` / ``"ur:HOST"``); ``options`` go to the backend.
+    Backend-only methods (the sim's ``push``, ``guide``, ``inject``, ``release_emergency_stop``)
+    are forwarded by name.
+    """
+
+    def __init__(self, robot: str, profile="stage", **options):
+        super().__init__(profile)
+        self.robot = robot
+        self.options = dict(options)
+        self._shm_fd = os.memfd_create("breathless-driver-state")
+        os.ftruncate(self._shm_fd, _SIZE * 8)
+        self._map = mmap.mmap(self._shm_fd, _SIZE * 8)
+        self._shm = np.frombuffer(self._map, dtype=np.float64)
+        self._lock = threading.RLock()
+        self._proc = self._conn = None
+        self._stop_asked = _SharedStop(self._shm)
+        self._fired: set = set()
+        self.last_crash: dict | None = None
+        self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
+        self.restarts = 0
+        self._spawn()
+
+    # -- process ----------------------------------------------------------------------------
+    def _spawn(self):
+        """Start a driver process (a fresh interpreter running :func:`_child`) and wait for its hello."""
+        ours, theirs = socket.socketpair()
+        self._shm[_CRASH] = -2.0
+        self._shm[_HOLD] = 0.0
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p and os.path.isdir(p))
+        code = "from breathless_kit.robot.driver import _child; _child()"
+        proc = subprocess.Popen([sys.executable, "-c", code, str(theirs.fileno()), str(self._shm_fd)],
+                                pass_fds=(theirs.fileno(), self._shm_fd), env=env, stdin=subprocess.DEVNULL)
+        theirs.close()
+        self._proc, self._conn = proc, Connection(ours.detach())
+        self._send("open", self.robot, self.profile, self.options)
+        hello = self._wait_reply(timeout=START_TIMEOUT_S)
+        self.name, self._methods, self.dt = hello["name"], set(hello["methods"]), hello["dt"]
+        self._block = hello["block"]
+        self.note(f"driver process {proc.pid} started ({self.name})")
+
+    def _dead(self) -> bool:
+        return self._proc is None or self._proc.poll() is not None
+
+    def _crashed(self, when: float) -> DriverCrash:
+        """The driver is gone: a DriverCrash saying how (and the injected fault behind it, if any)."""
+        try:
+            code = self._proc.wait(1.0)
+        except subprocess.TimeoutExpired:    # its end of the channel closed, the process lingers: end it
+            self._proc.kill()
+            code = self._proc.wait(2.0)
+        how = (signal.Signals(-code).name if code is not None and code < 0 else f"exit status {code}")
+        crash_id = int(self._shm[_CRASH])
+        self.last_crash = {"pid": self._proc.pid, "how": how, "seen_s": time.perf_counter() - when}
+        e = DriverCrash(f"{self.name}: the driver process died ({how}); robot.recover() starts a new one")
+        if crash_id >= 0:
+            e.injected, e.fault_id = True, crash_id
+            self._fired.add(crash_id)
+        self.note(f"driver process {self._proc.pid} died ({how})")
+        return e
+
+    def _wait_reply(self, timeout=None, progress=None):
+        """The driver's next final reply; ``progress(k)`` for progress messages on the way."""
+        end = None if timeout is None else time.monotonic() + timeout
+        while True:
+            t0 = time.perf_counter()
+            ready = wait([self._conn], WATCH_S)       # a dead driver's end closes: readable at once
+            if not ready:
+                if self._proc.poll() is not None:
+                    raise self._crashed(t0)
+                if end is not None and time.monotonic() > end:
+                    self._proc.kill()
+                    raise DriverCrash(f"{self.robot}: the driver process does not answer "
+                                      f"(no reply in {timeout:g} s); robot.recover() starts a new one")
+                continue
+            try:
+                msg = self._conn.recv()
+            except (EOFError, OSError):
+                msg = None
+            if msg is None:
+                raise self._crashed(t0)
+            kind = msg[0]
+            if kind in ("progress", "need"):
+                if progress is not None:
+                    progress(msg[1], kind == "need")
+                continue
+            notes = msg[2] if len(msg) > 2 else []
+            for line in notes:
+                self.log.append(line)
+            if len(msg) > 3 and msg[3] is not None:
+                self.hold_latency_s = msg[3]
+            if kind == "ok":
+                return msg[1]
+            if kind == "hello":
+                return msg[1]
+            err = msg[1]
+            if isinstance(err, RobotFault) and err.fault_id is not None:
+                self._fired.add(err.fault_id)
+            raise err
+
+    def _send(self, *msg):
+        try:
+            self._conn.send(msg)
+        except (BrokenPipeError, EOFError, OSError):
+            raise self._crashed(time.perf_counter()) from None
+
+    def _call(self, name, *args, **kwargs):
+        with self._lock:
+            if self._dead():
+                raise self._crashed(time.perf_counter())
+            self._send("call", name, args, kwargs)
+            out = self._wait_reply()
+            if isinstance(out, dict) and "__result__" in out:
+                for k, v in out.get("attrs", {}).items():
+                    setattr(self, k, v)
+                return out["__result__"]
+            return out
+
+    def __getattr__(self, name):
+        methods = self.__dict__.get("_methods", ())
+        if name in methods:
+            return lambda *a, **kw: self._call(name, *a, **kw)
+        raise AttributeError(f"{type(self).__name__} ({self.__dict__.get('robot')}) has no attribute {name!r}")
+
+    # -- state, from shared memory ----------------------------------------------------------------
+    def state(self) -> RobotState:
+        if self._dead():
+            raise self._crashed(time.perf_counter())
+        s = self._shm
+        for _ in range(100):
+            seq = s[_SEQ]
+            snap = s.copy()
+            if seq == s[_SEQ] and int(seq) % 2 == 0:
+                break
+            time.sleep(0)
+        fault = int(snap[_FAULT])
+        if fault >= 0:
+            cls = FAULT_KINDS[_KINDS[fault]]
+            raise cls(f"{self.name}: {cls.__doc__.splitlines()[0]} (reported by the driver); call robot.recover()")
+        return RobotState(snap[_Q:_Q + 6].copy(), snap[_QD:_QD + 6].copy(), snap[_F:_F + 6].copy(),
+                          int(snap[_RMODE]), int(snap[_SMODE]), float(snap[_TS]))
+
+    # -- streaming ----------------------------------------------------------------------------------
+    def play(self, t, q, lookahead: float = 0.2, gain: float = 1000, stop=None, on_sample=None) -> StreamStats:
+        t, q = check_trajectory(t, q)
+        return self._stream_remote("play", t, q, (lookahead, gain), stop, on_sample)
+
+    def _stream_remote(self, op, t, q, params, stop, on_sample):
+        from .base import stop_requested
+
+        with self._lock:
+            if self._dead():
+                raise self._crashed(time.perf_counter())
+            self._stop_asked.clear()
+            n = len(q)
+            ahead = int(AHEAD_S / DT) + 2 * self._block
+            sent = min(n, ahead)
+            self._send(op, t, q[:sent], n, params)
+            done = [0]
+
+            def progress(k, need=False):
+                nonlocal sent
+                if need:
+                    k = max(done[0], k - ahead)
+                if on_sample is not None:
+                    for i in range(done[0], min(k, n)):
+                        on_sample(i, t[i], q[i])
+                done[0] = max(done[0], k)
+                if stop is not None and not self._stop_asked.is_set() and stop_requested(stop):
+                    self.request_stop()
+                if sent < n and k + ahead > sent:
+                    upto = min(n, k + ahead + self._block)
+                    self._send("block", q[sent:upto])
+                    sent = upto
+
+            try:
+                out = self._wait_reply(progress=progress)
+            except RobotFault as e:
+                if e.stats is not None:
+                    progress(e.stats.samples_sent)
+                raise
+            progress(out.samples_sent)
+            return out
+
+    def move_to(self, q_target, qd_target=None, qdd_target=None, lookahead: float = 0.1,
+                gain: float = 600) -> StreamStats:
+        self._stop_asked.clear()
+        return self._call("move_to", q_target, qd_target, qdd_target, lookahead, gain)
+
+    def stop(self):
+        return self._call("stop")
+
+    def teach(self, seconds: float):
+        return self._call("teach", seconds)
+
+    def force_hold(self, seconds: float, damping: float = 0.2):
+        return self._call("force_hold", seconds, damping)
+
+    def tug_of_war(self, seconds: float, dampings=(0.2, 0.1, 0.05, 0.02)):
+        return self._call("tug_of_war", seconds, dampings)
+
+    def wait_for_tap(self, threshold: float = 20.0, window: int = 10, timeout: float | None = None):
+        return self._call("wait_for_tap", threshold, window, timeout)
+
+    def _start_q(self):
+        return self._call("_start_q")
+
+    # -- supervision ------------------------------------------------------------------------------
+    def recover(self) -> list[str]:
+        """Recover the controller; a dead driver is replaced by a new process first."""
+        with self._lock:
+            steps = []
+            if self._dead():
+                if self.last_crash is None:
+                    self._crashed(time.perf_counter())
+                how = self.last_crash["how"]
+                self._restart()
+                steps.append(f"driver process died ({how}): started a new one (pid {self._proc.pid})")
+            steps += self._call("recover")
+            for s in steps[:1]:
+                self.note(f"recover: {s}")
+            return steps
+
+    def _restart(self):
+        from .connect import backend_class
+
+        last = self._shm.copy()
+        self.options = backend_class(self.robot).restart_options(self.options, q=last[_Q:_Q + 6].tolist(),
+                                                                   t=float(last[_TS]), fired=self._fired)
+        self._conn.close()
+        self.restarts += 1
+        self._spawn()
+
+    def kill(self, sig=signal.SIGKILL):
+        """Kill the driver process (tests and rehearsals: what ur_rtde's abort does)."""
+        os.kill(self._proc.pid, sig)
+
+    @property
+    def pid(self) -> int:
+        return self._proc.pid
+
+    def close(self):
+        with self._lock:
+            if self._proc is None:
+                return
+            if not self._dead():
+                try:
+                    self._send("close")
+                    self._wait_reply(timeout=10.0)
+                except (RobotFault, UserError):
+                    pass
+            try:
+                self._proc.wait(5.0)
+            except subprocess.TimeoutExpired:
+                self._proc.kill()
+                self._proc.wait(2.0)
+            self._conn.close()
+            self._proc = None
+
+    def __del__(self):
+        proc = self.__dict__.get("_proc")
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+
+
+# --- the child side ------------------------------------------------------------------------------
+
+class _SharedStop:
+    """The stop request in the shared block (set by the parent from any thread, seen by the driver)."""
+
+    def __init__(self, shm):
+        self.shm = shm
+
+    def set(self, stamp: float):
+        self.shm[_HOLD] = stamp
+
+    def clear(self):
+        self.shm[_HOLD] = 0.0
+
+    def is_set(self) -> bool:
+        return self.shm[_HOLD] > 0.0
+
+    @property
+    def stamp(self) -> float:
+        return self.shm[_HOLD]
+
+
+class _Feed:
+    """The trajectory as it arrives from the parent in blocks; sliced like an array (waits for data)."""
+
+    def __init__(self, conn, first, n):
+        self.conn, self.n = conn, int(n)
+        self.q = np.empty((self.n, 6))
+        self.have = len(first)
+        self.q[:self.have] = first
+        self.need = None
+
+    def __len__(self):
+        return self.n
+
+    def __getitem__(self, index):
+        stop = index.stop if isinstance(index, slice) else index + 1
+        need = min(self.n, self.n if stop is None else (stop if stop >= 0 else self.n + stop))
+        if self.have < need and self.need is not None:
+            self.need(need)                 # starving: ask (progress reports may not have asked yet)
+        while self.have < need:
+            msg = self.conn.recv()          # EOFError: the parent is gone (the stream ends, the arm stops)
+            if msg[0] != "block":
+                raise RuntimeError(f"driver: expected a trajectory block, got {msg[0]!r}")
+            block = np.asarray(msg[1], dtype=float)
+            self.q[self.have:self.have + len(block)] = block
+            self.have += len(block)
+        return self.q[index]
+
+
+def _publish(shm, backend):
+    """Write the backend's state (or the fault in force) into the shared block (seqlock)."""
+    try:
+        s = backend.state()
+        fault = -1
+    except RobotFault as e:
+        s, fault = None, _KINDS.index(e.kind) if e.kind in _KINDS else _KINDS.index("disconnect")
+    except Exception:  # noqa: BLE001 - the client itself failed: the link is as good as lost
+        s, fault = None, _KINDS.index("disconnect")
+    shm[_SEQ] += 1
+    if s is not None:
+        shm[_Q:_Q + 6] = s.q
+        shm[_QD:_QD + 6] = s.qd
+        shm[_F:_F + 6] = s.tcp_force
+        shm[_RMODE] = s.robot_mode
+        shm[_SMODE] = s.safety_mode
+        shm[_TS] = s.timestamp
+    shm[_FAULT] = fault
+    shm[_SEQ] += 1
+
+
+def _wire(obj):
+    """An exception as it can cross the pipe (faults whole; anything else as a RobotFault)."""
+    import pickle
+
+    try:
+        pickle.dumps(obj)
+        return obj
+    except Exception:  # noqa: BLE001 - an unpicklable error still reaches the parent, as text
+        return RobotFault(f"driver: {type(obj).__name__}: {obj}")
+
+
+def _child():
+    """The driver process's entry: ``python -c … CONN_FD STATE_FD`` (see :meth:`DriverRobot._spawn`)."""
+    conn = Connection(int(sys.argv[1]))
+    fd = int(sys.argv[2])
+    shm = np.frombuffer(mmap.mmap(fd, _SIZE * 8), dtype=np.float64)
+    try:
+        op, robot, profile, options = conn.recv()
+    except EOFError:
+        return
+    driver_main(conn, shm, robot, profile, options)
+
+
+def driver_main(conn, shm, robot: str, profile: str, options: dict):
+    """The driver process: open the backend, then serve requests until ``close`` or the parent is gone."""
+    global IN_DRIVER
+    IN_DRIVER = True
+    signal.signal(signal.SIGINT, signal.SIG_IGN)      # an interrupt is the parent's to handle (it stops us)
+    from .connect import open_backend
+
+    try:
+        backend = open_backend(robot, profile, in_driver=True, **options)
+    except Exception as e:  # noqa: BLE001 - the parent raises it
+        conn.send(("err", _wire(e), []))
+        return
+    sent_notes = [0]
+
+    def notes():
+        new = backend.log[sent_notes[0]:]
+        sent_notes[0] = len(backend.log)
+        return list(new)
+
+    def on_advance(crash_id=None):
+        if crash_id is not None:
+            shm[_CRASH] = crash_id
+        _publish(shm, backend)
+
+    backend.on_advance = on_advance
+    backend._stop_asked = _SharedStop(shm)
+    _publish(shm, backend)
+    methods = [m for m in dir(backend) if not m.startswith("_") and callable(getattr(backend, m, None))]
+    conn.send(("hello", {"name": backend.name, "methods": methods, "dt": backend.dt,
+                         "block": int(getattr(backend, "stream_block", 10))}, notes()))
+    try:
+        while True:
+            if not conn.poll(IDLE_S):
+                backend.kick()
+                _publish(shm, backend)
+                continue
+            msg = conn.recv()
+            op = msg[0]
+            if op == "close":
+                backend.close()
+                conn.send(("ok", None, notes()))
+                return
+            backend.hold_latency_s = None
+            try:
+                if op == "play":
+                    result = _serve_stream(conn, shm, backend, *msg[1:])
+                elif op == "call":
+                    _, name, args, kwargs = msg
+                    result = getattr(backend, name)(*args, **kwargs)
+                    if name == "wait_for_tap":
+                        result = {"__result__": result, "attrs": {"tap_trace": backend.tap_trace}}
+                else:
+                    raise RuntimeError(f"driver: unknown request {op!r}")
+                _publish(shm, backend)
+                conn.send(("ok", result, notes(), backend.hold_latency_s))
+            except (EOFError, BrokenPipeError):
+                raise
+            except BaseException as e:  # noqa: BLE001 - every failure goes back to the parent
+                _publish(shm, backend)
+                conn.send(("err", _wire(e), notes(), backend.hold_latency_s))
+    except (EOFError, BrokenPipeError, OSError):     # the parent is gone: stop the arm, end
+        try:
+            backend.stop()
+        except Exception:  # noqa: BLE001
+            pass
+        backend.close()
+
+
+def _serve_stream(conn, shm, backend, t, first, n, params):
+    """One ``play``: the trajectory arrives in blocks while it streams; progress goes back."""
+    lookahead, gain = params
+    feed = _Feed(conn, first, n)
+    feed.need = lambda upto: conn.send(("need", upto))
+    last = [0, time.perf_counter()]
+
+    def on_sample(i, _t, _q):
+        k = i + 1
+        now = time.perf_counter()
+        if k - last[0] >= 10 and (now - last[1] >= 0.002 or k == n):
+            conn.send(("progress", k))
+            last[0], last[1] = k, now
+            _publish(shm, backend)
+
+    return backend._play_checked(np.asarray(t, dtype=float), feed, lookahead, gain, None, on_sample)
