@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 QUIET  := grep -v -E "^WARNING: Location|dependency resolver does not currently|^mediapipe 0\.10\.14 requires" || true
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup demo test bench lab chromium clean
+.PHONY: setup demo test bench lab chromium clean driver-kills
 
 setup: $(STAMP)
 
@@ -47,6 +47,10 @@ test: setup chromium
 
 bench: setup
 	@$(PY) -m benchmarks
+
+# The show against the controller emulator with its driver killed 20 times (make test: 4 times).
+driver-kills: setup
+	@BREATHLESS_KILLS=20 $(PY) -m pytest -q tests/test_robot_watchdog.py -k outlives
 
 lab: setup
 	@$(VENV)/bin/jupyter lab --ip=127.0.0.1 --notebook-dir=notebooks

@@ -1,9 +1,16 @@
 """Robot layer: streaming periods against the emulator, tap latency, sim throughput.
 
 - streaming: ``initPeriod``/``waitPeriod`` periods of a bare loop (the baseline) and of
-  the driver streaming servoJ through the governor, against the controller emulator in
-  another process; samples lost = sent − decoded by the emulator. Goals: p99 ≤ 2.5 ms,
-  max ≤ 5 ms, none lost.
+  the driver process streaming servoJ through the governor (the trajectory sent to it in
+  blocks through the pipe), against the controller emulator in another process; samples
+  lost = sent − decoded by the emulator. Goals: p99 ≤ 2.5 ms and within 1.05 × the bare
+  loop's, max ≤ 5 ms, none lost.
+- hold latency: ``request_stop()`` from another thread at a random instant of a stream →
+  the first sample of the jerk-limited ramp, measured by the driver on the system-wide
+  monotonic clock (goal ≤ 20 ms), against the emulator.
+- dead driver: SIGKILL / SIGABRT at a random instant of a stream → ``DriverCrash`` in the
+  owner process (goal ≤ 100 ms), then recovery (a new driver process, the dashboard) and
+  the time it takes.
 - tap latency: from the onset of a scripted 40 N push to the detector firing on the
   simulated robot, over several seeds (goal ≤ 25 ms), beside the detector's window.
 - sim throughput: samples per second in fast mode, as a multiple of real time, and the
@@ -49,6 +56,8 @@ def bench_stream(seconds: float):
         time.sleep(0.2)
         decoded = emu.status()["received"].get("servoJ", 0) - before
         robot.stop()
+        holds = _holds(robot, t, q, shorten(8, 3))
+        kills = _kills(robot, t, q, shorten(6, 2))
         robot.close()
     lost = stats.samples_sent - decoded
     print(f"   bare initPeriod/waitPeriod loop: p50 {bare['p50']:.3f} ms  p99 {bare['p99']:.3f} ms  "
@@ -56,10 +65,61 @@ def bench_stream(seconds: float):
     p = stats.period_ms
     print(f"   servoJ stream via driver:        p50 {p['p50']:.3f} ms  p99 {p['p99']:.3f} ms  "
           f"max {p['max']:.3f} ms  misses {stats.deadline_misses}")
-    print(f"   ratio driver/bare: p99 {p['p99'] / bare['p99']:.3f}  max {p['max'] / bare['max']:.3f}")
+    print(f"   ratio driver/bare: p99 {p['p99'] / bare['p99']:.3f} (goal ≤ 1.05 "
+          f"{'ok' if p['p99'] <= 1.05 * bare['p99'] else 'MISSED'})  max {p['max'] / bare['max']:.3f}")
     print(f"   samples sent {stats.samples_sent}, decoded by the emulator {decoded}, lost {lost}  "
           f"(goals: p99 ≤ 2.5 ms {'ok' if p['p99'] <= 2.5 else 'MISSED'}, "
           f"max ≤ 5 ms {'ok' if p['max'] <= 5 else 'MISSED'}, none lost {'ok' if lost == 0 else 'MISSED'})")
+
+
+def _holds(robot, t, q, trials: int) -> None:
+    """request_stop() from a timer thread at a random instant; the driver's measured latency."""
+    import threading
+
+    rng = np.random.default_rng(0)
+    lat = []
+    for _ in range(trials):
+        robot.move_to_start(t, q)
+        threading.Timer(float(rng.uniform(0.3, 1.0)), robot.request_stop).start()
+        stats = robot.play(t, q)
+        if stats.stopped_early and robot.hold_latency_s is not None:
+            lat.append(robot.hold_latency_s * 1e3)
+    lat = np.array(lat)
+    print(f"   hold latency (request_stop from another thread → first ramp sample) over {lat.size} holds: "
+          f"median {np.median(lat):.2f} ms, max {lat.max():.2f} ms; ratio to the 20 ms goal "
+          f"{lat.max() / 20:.2f} ({'ok' if lat.max() <= 20 else 'MISSED'})")
+
+
+def _kills(robot, t, q, trials: int) -> None:
+    """Kill the driver at a random instant of a stream: how soon the owner sees it, how long recovery takes."""
+    import signal
+    import threading
+
+    from breathless_kit.robot import DriverCrash
+
+    rng = np.random.default_rng(1)
+    seen, recover = [], []
+    for k in range(trials):
+        robot.move_to_start(t, q)
+        stamp = []
+
+        def kill():
+            stamp.append(time.perf_counter())
+            robot.kill(signal.SIGABRT if k % 2 else signal.SIGKILL)
+
+        threading.Timer(float(rng.uniform(0.3, 1.0)), kill).start()
+        try:
+            robot.play(t, q)
+        except DriverCrash:
+            seen.append((time.perf_counter() - stamp[0]) * 1e3)
+        t0 = time.perf_counter()
+        robot.recover()
+        recover.append(time.perf_counter() - t0)
+    seen = np.array(seen)
+    print(f"   dead driver seen by its owner over {seen.size} kills: median {np.median(seen):.1f} ms, "
+          f"max {seen.max():.1f} ms; ratio to the 100 ms goal {seen.max() / 100:.2f} "
+          f"({'ok' if seen.max() <= 100 else 'MISSED'}); recovery (new driver process + dashboard) "
+          f"median {np.median(recover):.2f} s, max {max(recover):.2f} s")
 
 
 def bench_tap(trials: int):

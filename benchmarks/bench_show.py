@@ -1,4 +1,5 @@
-"""The 8-hour dress rehearsal: wall time and peak memory, with 11 faults (3 of them crashes).
+"""The 8-hour dress rehearsal: wall time and peak memory, with 13 faults (3 runner crashes, 2 driver
+crashes: the simulated robot runs in its own driver process, as the arm does on stage).
 
 Figures: wall time against the 10-minute goal and against real time (8 h), and against a
 baseline measured in the same run — sampling the whole compiled timeline once (what
@@ -11,7 +12,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SHEET = ROOT / "media" / "show" / "workday"
-FAULTS = "protective_stop:3,disconnect:3,crash:3,timeout:2"
+FAULTS = "protective_stop:3,disconnect:3,crash:3,timeout:2,driver_crash:2"
 GOAL_S = 600.0
 
 

@@ -243,3 +243,36 @@ def test_fault_plan():
     assert fault_times({"crash": 3, "timeout": 2}, 1000.0, seed=5) == plan
     assert sorted(k for _, k in plan) == ["crash"] * 3 + ["timeout"] * 2
     assert os.environ.get("SDL_AUDIODRIVER") == "dummy"
+
+
+def test_hold_from_another_thread_ramps_the_arm_to_rest_while_a_cue_plays(short, tmp_path):
+    """The widget, the console and OSC call ``command`` from their own threads: the hold reaches the
+    robot at once (the driver process of the real-time sim), the arm ramps to rest, the phase says so."""
+    import threading
+
+    from breathless_kit.show.runner import Phase
+
+    r = Runner(short, lambda: connect("sim", realtime=True, dancer=SimDancer(6)), tmp_path / "s.json",
+               tmp_path / "l.jsonl", durable=False)
+    cue = next(p.cue.index for p in short.plans if p.cue.kind == "motif")
+    player = threading.Thread(target=r.play_cue, args=(cue,))
+    player.start()
+    try:
+        end = time.monotonic() + 30
+        while not (r.phase == Phase.BODY and r.state.position > 1.0) and time.monotonic() < end:
+            time.sleep(0.01)
+        assert r.phase == Phase.BODY
+        moving = np.abs(r.robot.state().qd).max()
+        r.command("hold")
+        end = time.monotonic() + 3
+        while r.phase != Phase.HELD and time.monotonic() < end:
+            time.sleep(0.005)
+        assert r.phase == Phase.HELD and r.status()["phase"] == "held"
+        assert moving > 0.01 and np.abs(r.robot.state().qd).max() < 1e-3       # was moving, now at rest
+        hold = [e for e in r.log.events if e["event"] == "command" and e["command"] == "hold"]
+        assert len(hold) == 1 and 0 <= hold[0]["hold_latency_ms"] < 500 and r.hold_latencies
+    finally:
+        r.command("stop")
+        player.join(10)
+        r.robot.close()
+    assert not player.is_alive() and r.state.phase == "stopped"

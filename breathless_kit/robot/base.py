@@ -30,15 +30,26 @@ the fault's jerk-limited stop ramp, then re-raises it. ``stop`` is an event-like
 ``on_sample(i, t_i, q_i)`` is called for every sample sent. After ``wait_for_tap``,
 ``robot.tap_trace`` holds the forces it watched: (t (M,) s, f (M, 3) N).
 
-Fault injection (rehearsal): ``SimRobot.inject(kind, at_time)`` with kind
-``protective_stop | emergency_stop | disconnect | timeout`` at a controller time; against
-the controller emulator, its handle's ``inject(...)`` (protective_stop, emergency_stop,
-drop, stall). ``SimRobot.push/bump/guide`` script the dancer's forces and hand-guiding.
+    robot.request_stop()                from any thread: the stream now playing ramps to rest at once
 
-Faults: :class:`ProtectiveStop` (the controller stopped the arm; call ``recover()``),
+``connect("ur:HOST")`` (and the real-time sim) runs the backend in a supervised driver
+process (:mod:`breathless_kit.robot.driver`): the same interface; a dead driver raises
+:class:`DriverCrash` and ``recover()`` starts a new one.
+
+Rehearsal scripting lives in the simulated robot, as options of ``connect("sim", …)``:
+``dancer=SimDancer(seed)`` (she guides teach sections and pushes at tap cues),
+``faults=[(controller_time_s, kind), …]`` with kind ``protective_stop | emergency_stop |
+disconnect | timeout | driver_crash``, ``t0``, ``arm_file``; in process, ``SimRobot.inject``,
+``push``, ``bump``, ``guide`` too. Against the controller emulator, its handle's
+``inject(...)`` (protective_stop, emergency_stop, drop, stall).
+
+Faults: one base class, :class:`RobotFault`, whose ``kind`` names it —
+:class:`ProtectiveStop` (the controller stopped the arm; call ``recover()``),
 :class:`EmergencyStop` (a person must release it first), :class:`ConnectionLost`,
-:class:`RobotTimeout` (the controller stopped answering), each
-carrying ``.stats`` (what was streamed before it) when raised during a stream.
+:class:`RobotTimeout` (the controller stopped answering), :class:`DriverCrash` (the driver
+process died), :class:`GovernorStop` (the safety governor refused a command; also a
+``GovernorFault``), each carrying ``.stats`` (what was streamed before it) when raised
+during a stream.
 """
 from __future__ import annotations
 

@@ -474,6 +474,8 @@ def driver_main(conn, shm, robot: str, profile: str, options: dict):
                 backend.close()
                 conn.send(("ok", None, notes()))
                 return
+            if op == "block":       # the rest of a stream that ended early (a stop, a fault): dropped
+                continue
             backend.hold_latency_s = None
             try:
                 if op == "play":

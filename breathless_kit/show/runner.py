@@ -442,6 +442,7 @@ class Runner:
         kind = e.kind
         position = self.state.position
         steps, failures = None, []
+        self._to(Phase.FAULT)       # recovering (the display says so while it takes)
         if retries <= MAX_RETRIES:
             for attempt in range(5):
                 try:
@@ -472,7 +473,7 @@ class Runner:
         if steps is not None:
             self.log.write("recover_steps", kind=kind, steps=list(steps or []), attempt=len(failures) + 1)
         self._unrecovered.append(kind)
-        self._to(Phase.FAULT)
+        self._save()
         if steps is None:
             self.stopped = True
             self._finish(Phase.STOPPED)

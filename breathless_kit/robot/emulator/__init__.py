@@ -9,7 +9,8 @@ It speaks RTDE on 30004, the dashboard server on 29999 and takes scripts on
 30001–30003; the uploaded ``rtde_control`` script is emulated command by
 command (:mod:`.script`, :mod:`.state`), the UR5e is kinematic and steps at
 500 Hz (:mod:`.motion`), and every decoded command goes to a JSON-lines event
-log. Faults come from the side (``emu.inject("protective_stop")``, …, see
+log. The watchdog is enforced as a controller does (``setWatchdog``; see
+:mod:`.state` for what the arm does when its client falls silent). Faults come from the side (``emu.inject("protective_stop")``, …, see
 :meth:`.process.EmulatorHandle.inject`).
 
 Modules: :mod:`.rtde` framing and recipes, :mod:`.script` the control script and

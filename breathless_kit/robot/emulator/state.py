@@ -24,8 +24,16 @@ program plays, the controller stops the program — a program stop, not a protec
 decelerates to rest at :data:`PROGRAM_STOP_DECELERATION` on its fastest joint and holds,
 the watchdog is removed, and the client's next command fails until the script is uploaded
 again. The event log gets ``watchdog``/``stop`` (with the silence measured) and then
-``watchdog``/``at_rest`` when the arm has stopped. Without a watchdog, a client that
-vanishes mid-stream leaves the arm at its last target (the servo law pulls it there).
+``watchdog``/``at_rest`` when the arm has stopped.
+
+What the arm does when its client vanishes in the middle of a servoJ stream: no new target
+arrives, so the servo law loses its feed-forward and pulls the arm in to the last target
+with the servo time constant (``lookahead · 300 / gain``, 0.06 s for the kit's motifs) —
+it decelerates to rest at the last target, which is where the doc says a watchdog-less
+controller leaves it. With the watchdog, the program stop ``1/f`` s later brakes whatever
+motion is left (at most :data:`PROGRAM_STOP_DECELERATION`) and ends servo mode, so the
+arm holds there even if the stale target would have moved it again; a new client then
+finds the program stopped and uploads the script afresh.
 """
 from __future__ import annotations
 

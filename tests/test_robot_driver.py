@@ -1,0 +1,130 @@
+"""The supervised driver process (``breathless_kit.robot.driver``) with the simulated robot behind it.
+
+The in-process simulation is the reference: the same commands through the process boundary
+must give the same governed commands and the same arm. A killed driver is seen, replaced,
+and the arm resumes where it was; a stop asked from another thread ends the stream with
+the jerk-limited ramp.
+"""
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from breathless_kit.robot import DriverCrash, ProtectiveStop, connect
+from breathless_kit.robot.base import DT
+
+from robot_support import sway
+
+
+def test_the_sim_behind_the_process_boundary_matches_the_sim_in_process():
+    t, q = sway(3.0).sample(500)
+    results = []
+    for process in (False, True):
+        r = connect("sim", seed=2, process=process)
+        try:
+            r.move_to_start(t, q)
+            seen = []
+            stats = r.play(t, q, on_sample=lambda i, ti, qi: seen.append(i))
+            r.stop()
+            results.append((stats, r.state(), seen))
+        finally:
+            r.close()
+    (s_in, st_in, seen_in), (s_out, st_out, seen_out) = results
+    np.testing.assert_allclose(s_out.q_sent, s_in.q_sent, atol=0)          # the same governed commands
+    np.testing.assert_allclose(st_out.q, st_in.q, atol=0)                  # the same arm, the same clock
+    assert st_out.timestamp == st_in.timestamp
+    assert seen_out == seen_in == list(range(t.size))                      # every sample reported, in order
+
+
+def test_faults_cross_the_boundary_whole():
+    r = connect("sim", process=True, faults=[(1.0, "protective_stop")])
+    try:
+        t, q = sway(3.0).sample(500)
+        r.move_to_start(t, q)
+        with pytest.raises(ProtectiveStop) as err:
+            r.play(t, q)
+        e = err.value
+        assert e.kind == "protective_stop" and e.injected and e.fault_id == 0
+        assert 0 < e.stats.samples_sent < t.size and len(e.stats.q_sent) == e.stats.samples_sent
+        with pytest.raises(ProtectiveStop):         # the state says so too, without asking the driver
+            r.state()
+        assert r.recover()[0] == "dashboard: unlock protective stop"
+        assert r.state().safety_mode == 1
+    finally:
+        r.close()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGABRT, signal.SIGKILL])
+def test_a_killed_driver_is_seen_at_once_and_replaced_where_the_arm_was(sig):
+    r = connect("sim", realtime=True)
+    try:
+        t, q = sway(3.0, amp=0.2).sample(500)
+        r.move_to_start(t, q)
+        first = r.pid
+        killed = []
+
+        def kill():
+            killed.append(time.perf_counter())
+            r.kill(sig)
+
+        threading.Timer(0.8, kill).start()
+        with pytest.raises(DriverCrash, match=signal.Signals(sig).name) as err:
+            r.play(t, q)
+        seen = time.perf_counter() - killed[0]
+        assert seen < 0.5, f"the dead driver was seen after {seen * 1e3:.0f} ms"   # (the goal, 100 ms: make bench)
+        assert not err.value.injected
+        with pytest.raises(DriverCrash):
+            r.state()
+        last = r._shm[1:7].copy()                    # the pose the dead driver last published
+        steps = r.recover()
+        assert steps[0].startswith(f"driver process died ({signal.Signals(sig).name})") and r.pid != first
+        here = r.state()
+        np.testing.assert_allclose(here.q, last, atol=0)        # the new controller has the arm where it was
+        moved = np.abs(here.q - q[0]).max()
+        assert moved > 0.05                                      # (it was killed in motion)
+        back = r.move_to(q[0])                                   # a safe transition from the measured pose
+        assert np.abs(back.q_sent[0] - here.q).max() <= 1.2 * DT + 1e-9
+    finally:
+        r.close()
+
+
+def test_request_stop_from_another_thread_ramps_down_at_once():
+    r = connect("sim", realtime=True)
+    try:
+        t, q = sway(6.0, amp=0.2).sample(500)
+        r.move_to_start(t, q)
+        threading.Timer(1.0, r.request_stop).start()
+        t0 = time.perf_counter()
+        stats = r.play(t, q)
+        assert stats.stopped_early and stats.samples_sent < t.size
+        assert 0.9 < time.perf_counter() - t0 < 4.0
+        assert r.hold_latency_s is not None and 0 <= r.hold_latency_s < 0.5     # measured (the goal: make bench)
+        assert np.abs(r.state().qd).max() < 1e-3                                 # at rest after the ramp
+        qs = stats.q_sent
+        assert np.all(np.abs(np.diff(qs, axis=0)) / DT <= 1.2 * 1.001 + 1e-9)    # no jump into the ramp
+    finally:
+        r.close()
+
+
+def test_driver_crash_needs_a_driver_and_the_driver_ends_with_its_owner():
+    from breathless_kit.errors import UserError
+
+    with pytest.raises(UserError, match="driver_crash.*process=True"):
+        connect("sim", faults=[(1.0, "driver_crash")])
+    r = connect("sim", process=True, faults=[(0.5, "driver_crash")])
+    proc = r._proc
+    try:
+        t, q = sway(2.0).sample(500)
+        r.move_to_start(t, q)
+        with pytest.raises(DriverCrash) as err:
+            r.play(t, q)
+        assert err.value.injected and err.value.fault_id == 0 and err.value.kind == "driver_crash"
+        r.recover()
+        r.move_to_start(t, q)
+        assert r.play(t, q).samples_sent == t.size       # the crash is not scripted again
+        proc = r._proc
+    finally:
+        r.close()
+    assert proc.poll() is not None
