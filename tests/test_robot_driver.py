@@ -128,3 +128,21 @@ def test_driver_crash_needs_a_driver_and_the_driver_ends_with_its_owner():
     finally:
         r.close()
     assert proc.poll() is not None
+
+
+def test_an_interrupt_while_waiting_for_the_driver_ramps_the_arm_to_rest():
+    """Jupyter's stop button raises KeyboardInterrupt in the kernel: the stream ramps down, and the
+    channel to the driver stays in step (the next request gets its own answer)."""
+    import _thread
+
+    r = connect("sim", realtime=True)
+    try:
+        t, q = sway(6.0, amp=0.2).sample(500)
+        r.move_to_start(t, q)
+        threading.Timer(1.0, _thread.interrupt_main).start()
+        with pytest.raises(KeyboardInterrupt):
+            r.play(t, q)
+        assert np.abs(r.state().qd).max() < 1e-3 and r.hold_latency_s is not None
+        assert r.move_to(q[0]).samples_sent > 0            # the next request: its own reply
+    finally:
+        r.close()

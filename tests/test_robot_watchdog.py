@@ -76,11 +76,11 @@ def test_sigkill_mid_motif_the_controller_stops_the_arm_within_the_watchdog(tmp_
             robot.close()
 
 
-def _show(tmp_path):
+def _show(tmp_path, seconds):
     write_csv_sheet(tmp_path, None,
                     [("Sway", "waving", "speed:0.6"), ("Pour", "bartender_pour", "speed:1"),
                      ("Rest", "break", "None")],
-                    [("Sway", 14, "", "", ""), ("Pour", 14, "", "", ""), ("Sway", 14, "", "", ""),
+                    [("Sway", seconds, "", "", ""), ("Pour", seconds, "", "", ""), ("Sway", seconds, "", "", ""),
                      ("Rest", 2, "", "", "")])
     return compile_show(tmp_path)
 
@@ -89,7 +89,7 @@ def test_the_show_outlives_its_driver_killed_at_random_instants(tmp_path):
     kills = int(os.environ.get("BREATHLESS_KILLS", "4"))
     seed = int.from_bytes(os.urandom(4), "little")
     rng = np.random.default_rng(seed)
-    show = _show(tmp_path / "sheet")
+    show = _show(tmp_path / "sheet", max(8, 2 * kills))     # long enough for every kill and its recovery
     with start_emulator("127.0.0.62") as emu:
         r = Runner(show, lambda: connect(f"ur:{emu.host}"), tmp_path / "s.json", tmp_path / "l.jsonl", auto=True,
                    durable=False)

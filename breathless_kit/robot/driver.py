@@ -173,6 +173,23 @@ class DriverRobot(Robot):
                 self._fired.add(err.fault_id)
             raise err
 
+    def _await(self, **kw):
+        """:meth:`_wait_reply`, through a KeyboardInterrupt (Jupyter's stop button): the stream is asked
+        to ramp to rest, its reply is waited for (the channel stays in step), then the interrupt goes on."""
+        try:
+            return self._wait_reply(**kw)
+        except KeyboardInterrupt:
+            self.request_stop()
+            while True:
+                try:
+                    self._wait_reply(**kw)
+                    break
+                except KeyboardInterrupt:
+                    continue
+                except (RobotFault, UserError):
+                    break
+            raise
+
     def _send(self, *msg):
         try:
             self._conn.send(msg)
@@ -184,7 +201,7 @@ class DriverRobot(Robot):
             if self._dead():
                 raise self._crashed(time.perf_counter())
             self._send("call", name, args, kwargs)
-            out = self._wait_reply()
+            out = self._await()
             if isinstance(out, dict) and "__result__" in out:
                 for k, v in out.get("attrs", {}).items():
                     setattr(self, k, v)
@@ -249,7 +266,7 @@ class DriverRobot(Robot):
                     sent = upto
 
             try:
-                out = self._wait_reply(progress=progress)
+                out = self._await(progress=progress)
             except RobotFault as e:
                 if e.stats is not None:
                     progress(e.stats.samples_sent)

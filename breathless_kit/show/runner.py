@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UserError
-from ..robot.base import RobotFault
+from ..robot.base import Robot, RobotFault
 from .audio import Player
 from .compile import PARK, CompiledShow, lint_show, require_clean
 from .lighting import Lighting
@@ -152,9 +152,12 @@ class Runner:
 
     def __init__(self, show: CompiledShow, robot, state_path, log_path=None, *, auto=False,
                  audio=None, lighting=None, save_every=0.5, durable=True, profile="stage",
-                 on_status=None):
+                 on_status=None, dancer=None, faults=None):
+        if dancer is not None or faults is not None:
+            raise UserError("Runner(dancer=…, faults=…): rehearsal scripting moved into the simulated robot; "
+                            "pass them to connect('sim', dancer=SimDancer(), faults=[(t, kind), …])")
         self.show = show
-        self._factory = robot if callable(robot) and not hasattr(robot, "play") else None
+        self._factory = None if isinstance(robot, Robot) else robot
         self.robot = None if self._factory else robot
         self.state_path = Path(state_path)
         self.log = log_path if isinstance(log_path, ShowLog) else ShowLog(log_path)
