@@ -84,8 +84,8 @@ def test_osc_messages_reach_a_local_server(osc_server):
 def test_show_fires_each_cues_lighting_and_music(osc_server, tmp_path):
     address, got = osc_server
     show = compile_show(SHORT)
-    r = Runner(show, lambda: connect("sim", seed=2), tmp_path / "s.json", tmp_path / "l.jsonl", auto=True,
-               dancer=SimDancer(2), audio=Player(), lighting=Lighting(f"{address[0]}:{address[1]}"), durable=False)
+    r = Runner(show, lambda: connect("sim", seed=2, dancer=SimDancer(2)), tmp_path / "s.json", tmp_path / "l.jsonl",
+               auto=True, audio=Player(), lighting=Lighting(f"{address[0]}:{address[1]}"), durable=False)
     assert r.run().phase == "done"
     r.audio.close()
     expected = [m.address for p in show.plans for m in p.cue.osc]

@@ -121,6 +121,7 @@ class SimRobot(Robot):
         self.ft_zero = np.zeros(3)
         self.bias = self.rng.normal(0, 3.0, 3)
         self.damping_log: list[tuple[float, float]] = []
+        self.done = 0                     # samples of the last controller block that ran (read after a fault)
         self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
         self._anchor = None               # (wall, controller time) pairing for realtime pacing
         self.dancer = dancer
@@ -202,9 +203,7 @@ class SimRobot(Robot):
         if fault_id is not None:
             self.fired.append(fault_id)
             self._fault_id = fault_id
-        self.qd = np.zeros(6)
-        self.cmd = self.q.copy()
-        self.cmd_hist = np.tile(self.q, (3, 1))
+        self._settle()
         if kind == "protective_stop":
             self.safety_mode = SAFETY_MODE_PROTECTIVE_STOP
         elif kind == "emergency_stop":
@@ -212,6 +211,14 @@ class SimRobot(Robot):
         else:
             self.link = kind
         self.note(f"fault at t={self.time:.3f} s: {kind}")
+
+    def _settle(self):
+        """The arm halted where it is (a fault, the end of teach or force mode, recovery): the servo
+        target is the arm itself, and the next stream starts a new governor from rest."""
+        self.qd = np.zeros(6)
+        self.cmd = self.q.copy()
+        self.cmd_hist = np.tile(self.q, (3, 1))
+        self._forget_motion(history=False)
 
     def forces(self, times: np.ndarray) -> np.ndarray:
         """Sensor reading (N, 3) in N at controller ``times`` (N,), zeroing applied."""
@@ -410,10 +417,7 @@ class SimRobot(Robot):
                 _, qa = self._advance(arm[i:i + block], track=False)
                 recorded.append(qa)
         finally:
-            self.cmd = self.q.copy()
-            self.cmd_hist = np.tile(self.q, (3, 1))
-            self.qd = np.zeros(6)
-            self._forget_motion(history=False)
+            self._settle()
             self.gesture = None
             self.note("end teach mode")
         q = np.vstack(recorded)
@@ -444,10 +448,7 @@ class SimRobot(Robot):
             for i in range(0, idx.size, BLOCK):
                 _, qa = self._advance(arm[i:i + BLOCK], track=False)
                 out.append(qa)
-        self.cmd = self.q.copy()
-        self.cmd_hist = np.tile(self.q, (3, 1))
-        self.qd = np.zeros(6)
-        self._forget_motion(history=False)
+        self._settle()
         self.note("force mode stop")
         q = np.vstack(out)
         return DT * np.arange(len(q)), q
@@ -511,11 +512,8 @@ class SimRobot(Robot):
             steps += ["disconnect()", "fresh RTDE interfaces"]
             self.link = "ok"
         steps.append("re-upload control script")
-        self.cmd = self.q.copy()
-        self.cmd_hist = np.tile(self.q, (3, 1))
-        self.qd = np.zeros(6)
+        self._settle()
         self._fault_id = None
-        self._forget_motion(history=False)
         for s in steps:
             self.note(f"recover: {s}")
         return steps
