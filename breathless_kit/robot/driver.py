@@ -62,6 +62,8 @@ WATCH_S = 0.02
 IDLE_S = 0.004
 """The idle driver publishes the state and feeds the watchdog this often (s)."""
 START_TIMEOUT_S = 60.0
+MESSAGE = 1000
+"""Largest trajectory block per message (samples: 48 kB)."""
 
 # shared-memory layout (float64 slots)
 _SEQ, _Q, _QD, _F, _RMODE, _SMODE, _TS, _FAULT, _HOLD, _CRASH, _SIZE = 0, 1, 7, 13, 19, 20, 21, 22, 23, 24, 32
@@ -260,8 +262,8 @@ class DriverRobot(Robot):
                 done[0] = max(done[0], k)
                 if stop is not None and not self._stop_asked.is_set() and stop_requested(stop):
                     self.request_stop()
-                if sent < n and k + ahead > sent:
-                    upto = min(n, k + ahead + self._block)
+                while sent < n and k + ahead > sent:        # in messages of at most MESSAGE samples
+                    upto = min(n, k + ahead + self._block, sent + MESSAGE)
                     self._send("block", q[sent:upto])
                     sent = upto
 
@@ -396,13 +398,21 @@ class _Feed:
         if self.have < need and self.need is not None:
             self.need(need)                 # starving: ask (progress reports may not have asked yet)
         while self.have < need:
-            msg = self.conn.recv()          # EOFError: the parent is gone (the stream ends, the arm stops)
-            if msg[0] != "block":
-                raise RuntimeError(f"driver: expected a trajectory block, got {msg[0]!r}")
-            block = np.asarray(msg[1], dtype=float)
-            self.q[self.have:self.have + len(block)] = block
-            self.have += len(block)
+            self._take(self.conn.recv())    # EOFError: the parent is gone (the stream ends, the arm stops)
         return self.q[index]
+
+    def drain(self):
+        """Take every block already sent. Called before each progress report, so the parent, which
+        may be blocked sending a block, is never left waiting while the driver waits on it (no deadlock)."""
+        while self.have < self.n and self.conn.poll(0):
+            self._take(self.conn.recv())
+
+    def _take(self, msg):
+        if msg[0] != "block":
+            raise RuntimeError(f"driver: expected a trajectory block, got {msg[0]!r}")
+        block = np.asarray(msg[1], dtype=float)
+        self.q[self.have:self.have + len(block)] = block
+        self.have += len(block)
 
 
 def _publish(shm, backend):
@@ -530,6 +540,7 @@ def _serve_stream(conn, shm, backend, t, first, n, params):
         k = i + 1
         now = time.perf_counter()
         if k - last[0] >= 10 and (now - last[1] >= 0.002 or k == n):
+            feed.drain()
             conn.send(("progress", k))
             last[0], last[1] = k, now
             _publish(shm, backend)
