@@ -146,3 +146,29 @@ def test_an_interrupt_while_waiting_for_the_driver_ramps_the_arm_to_rest():
         assert r.move_to(q[0]).samples_sent > 0            # the next request: its own reply
     finally:
         r.close()
+
+
+def test_a_long_fast_stream_through_the_driver_completes():
+    """Twenty minutes of 500 Hz in the fast simulation: megabytes through the channel, both ways at once
+    (a rehearsal once deadlocked here with both ends sending)."""
+    from breathless_kit.motif import load_motif
+
+    t, q = load_motif("motifs/stirring.yaml").variant(duration=1200).sample(500)
+    r = connect("sim", process=True)
+    result = []
+    try:
+        r.move_to_start(t, q)
+        seen = [0]
+
+        def slow(i, ti, qi):            # an owner busy now and then (saving state, drawing): it reads late
+            seen[0] = i
+            if i % 500 == 0:
+                time.sleep(0.001)
+
+        player = threading.Thread(target=lambda: result.append(r.play(t, q, on_sample=slow)), daemon=True)
+        player.start()
+        player.join(60)
+        assert not player.is_alive(), f"stuck after {seen[0]} of {t.size} samples"
+        assert result[0].samples_sent == t.size and seen[0] == t.size - 1
+    finally:
+        r.close()

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import mmap
 import os
+import queue
 import signal
 import socket
 import subprocess
@@ -89,6 +90,7 @@ class DriverRobot(Robot):
         self._map = mmap.mmap(self._shm_fd, _SIZE * 8)
         self._shm = np.frombuffer(self._map, dtype=np.float64)
         self._lock = threading.RLock()
+        self._send_lock = threading.Lock()
         self._proc = self._conn = None
         self._stop_asked = _SharedStop(self._shm)
         self._fired: set = set()
@@ -194,7 +196,8 @@ class DriverRobot(Robot):
 
     def _send(self, *msg):
         try:
-            self._conn.send(msg)
+            with self._send_lock:
+                self._conn.send(msg)
         except (BrokenPipeError, EOFError, OSError):
             raise self._crashed(time.perf_counter()) from None
 
@@ -251,8 +254,13 @@ class DriverRobot(Robot):
             sent = min(n, ahead)
             self._send(op, t, q[:sent], n, params)
             done = [0]
+            # the rest goes from a sender thread: this thread keeps reading the driver's reports, so
+            # neither end can block the other with both sending (socket buffers are small)
+            outbox: queue.Queue = queue.Queue()
+            courier = threading.Thread(target=self._courier, args=(outbox,), name="driver-blocks", daemon=True)
+            courier.start()
 
-            def progress(k, need=False):
+            def progress(k, need=False, more=True):
                 nonlocal sent
                 if need:
                     k = max(done[0], k - ahead)
@@ -262,19 +270,38 @@ class DriverRobot(Robot):
                 done[0] = max(done[0], k)
                 if stop is not None and not self._stop_asked.is_set() and stop_requested(stop):
                     self.request_stop()
-                while sent < n and k + ahead > sent:        # in messages of at most MESSAGE samples
+                while more and sent < n and k + ahead > sent:   # in messages of at most MESSAGE samples
                     upto = min(n, k + ahead + self._block, sent + MESSAGE)
-                    self._send("block", q[sent:upto])
+                    outbox.put(q[sent:upto])
                     sent = upto
 
             try:
                 out = self._await(progress=progress)
             except RobotFault as e:
                 if e.stats is not None:
-                    progress(e.stats.samples_sent)
+                    progress(e.stats.samples_sent, more=False)
                 raise
-            progress(out.samples_sent)
+            finally:
+                while True:              # what was not sent is not needed; wait for the one in flight
+                    try:
+                        outbox.get_nowait()
+                    except queue.Empty:
+                        break
+                outbox.put(None)
+                courier.join(10.0)
+            progress(out.samples_sent, more=False)
             return out
+
+    def _courier(self, outbox):
+        while True:
+            block = outbox.get()
+            if block is None:
+                return
+            try:
+                with self._send_lock:
+                    self._conn.send(("block", block))
+            except OSError:              # the driver is gone; the reading side says so
+                return
 
     def move_to(self, q_target, qd_target=None, qdd_target=None, lookahead: float = 0.1,
                 gain: float = 600) -> StreamStats:
