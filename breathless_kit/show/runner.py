@@ -45,7 +45,7 @@ from .sections import CuePlayer, reentry, segments
 from .state import ShowLog, ShowState, load_state, pending_faults, read_log, save_state
 
 MAX_RETRIES = 6
-"""Faults in a row on one cue before the runner gives up and stops the show."""
+"""Faults in a row (without a successful resume between them) before the runner gives up and stops the show."""
 COMMANDS = ("go", "hold", "skip", "goto", "stop")
 
 
@@ -185,6 +185,7 @@ class Runner:
         self._fresh = self._was_stopped = False
         self._unrecovered: list = []   # faults (and crashes) not yet followed by a successful resume
         self._rest_q = None            # where the arm came to rest after the last fault (rad), for the jump
+        self._retries = 0              # faults since the last successful resume
         self._command_stamp = None     # perf_counter() of the last command that asked the robot to stop
 
     # -- the state machine ---------------------------------------------------------------
@@ -308,17 +309,17 @@ class Runner:
         return self.state
 
     def _loop(self, resume_kind, stop_after=None):
-        retries = 0
+        self._retries = 0
         while self.state.cue < len(self.show.plans) and not self.stopped:
             try:
                 done = self._play_cue(self.show.plans[self.state.cue], resume_kind)
-                resume_kind, retries = None, 0
+                resume_kind, self._retries = None, 0
             except _Command as c:
                 resume_kind = self._handle(c.name, c.arg)
                 continue
             except RobotFault as e:
-                retries += 1
-                resume_kind = self._fault(e, retries)
+                self._retries += 1
+                resume_kind = self._fault(e, self._retries)
                 continue
             if done:
                 finished = self.state.cue
@@ -535,6 +536,7 @@ class Runner:
             for k in self._unrecovered:   # back on track: every fault since the last good resume
                 self.log.write("recovered", kind=k, cue=cue.index)
             self._unrecovered.clear()
+            self._retries = 0
         self._to(Phase.BODY)
         kind = cue.kind
         if kind in ("teach",):
