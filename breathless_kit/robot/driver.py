@@ -83,7 +83,7 @@ class DriverRobot(Robot):
 
     def __init__(self, robot: str, profile="stage", **options):
         super().__init__(profile)
-        self.robot = robot
+        self.robot = self.name = robot
         self.options = dict(options)
         self._shm_fd = os.memfd_create("breathless-driver-state")
         os.ftruncate(self._shm_fd, _SIZE * 8)
@@ -377,6 +377,7 @@ class DriverRobot(Robot):
                 self._proc.wait(2.0)
             self._conn.close()
             self._proc = None
+            os.close(self._shm_fd)
 
     def __del__(self):
         proc = self.__dict__.get("_proc")

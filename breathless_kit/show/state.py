@@ -22,7 +22,8 @@ class ShowState:
     """The runner's state.
 
     cue : index of the current cue; position : seconds into its body (s);
-    phase : "ready" | "entry" | "body" | "waiting" | "held" | "done" | "stopped";
+    phase : the runner's :class:`~breathless_kit.show.runner.Phase` as its string: "ready" |
+        "waiting" | "entry" | "body" | "held" | "blocked" | "fault" | "done" | "stopped";
     wall_start : Unix time the show started; show_time : show seconds played so far;
     robot_q : the arm's last measured pose (6 floats, rad) or None;
     sheet_digest : which sheet this belongs to; runs : how often the runner (re)started;
