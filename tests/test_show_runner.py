@@ -276,3 +276,23 @@ def test_hold_from_another_thread_ramps_the_arm_to_rest_while_a_cue_plays(short,
         player.join(10)
         r.robot.close()
     assert not player.is_alive() and r.state.phase == "stopped"
+
+
+def test_a_kernel_interrupt_during_a_cue_stops_the_arm_and_says_stopped(short, tmp_path):
+    import _thread
+    import threading
+
+    r = Runner(short, lambda: connect("sim", realtime=True, dancer=SimDancer(7)), tmp_path / "s.json",
+               tmp_path / "l.jsonl", durable=False)
+    cue = next(p.cue.index for p in short.plans if p.cue.kind == "motif")
+    threading.Timer(2.5, _thread.interrupt_main).start()       # Jupyter's stop button, mid-cue
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            r.play_cue(cue)
+        assert r.state.phase == "stopped" and r.status()["phase"] == "stopped"
+        assert load_state(tmp_path / "s.json").phase == "stopped"          # what the display reads too
+        assert np.abs(r.robot.state().qd).max() < 1e-3
+        log = read_log(tmp_path / "l.jsonl")
+        assert [e["event"] for e in log][-2:] == ["interrupted", "show_end"] and log[-1]["phase"] == "stopped"
+    finally:
+        r.robot.close()

@@ -321,11 +321,26 @@ class Runner:
                 self._retries += 1
                 resume_kind = self._fault(e, self._retries)
                 continue
+            except KeyboardInterrupt:
+                self._interrupted()
+                raise
             if done:
                 finished = self.state.cue
                 self._advance(self.state.cue + 1)
                 if stop_after is not None and finished >= stop_after:
                     return
+
+    def _interrupted(self):
+        """The kernel was interrupted (Jupyter's stop button) in the middle of a cue: the arm is brought
+        to rest (the driver already ramped it down; a robot in this process ramps here), and the show is
+        stopped at this cue, truthfully, for the widget and the dancer's display."""
+        self.log.write("interrupted", cue=self.state.cue, position=round(self.state.position, 3))
+        try:
+            self.robot.stop()
+        except Exception as e:  # noqa: BLE001 - a robot in trouble: say so, stop the show anyway
+            self.log.write("stop_failed", message=str(e).splitlines()[0])
+        self.stopped = True
+        self._finish(Phase.STOPPED)
 
     # -- steps ------------------------------------------------------------------------
     def _preflight(self):
