@@ -271,6 +271,7 @@ def test_hold_from_another_thread_ramps_the_arm_to_rest_while_a_cue_plays(short,
         assert moving > 0.01 and np.abs(r.robot.state().qd).max() < 1e-3       # was moving, now at rest
         hold = [e for e in r.log.events if e["event"] == "command" and e["command"] == "hold"]
         assert len(hold) == 1 and 0 <= hold[0]["hold_latency_ms"] < 500 and r.hold_latencies
+        assert r.status()["last_hold_ms"] == pytest.approx(hold[0]["hold_latency_ms"], abs=0.01)
     finally:
         r.command("stop")
         player.join(10)

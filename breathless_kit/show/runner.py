@@ -17,7 +17,10 @@ Operator commands (:meth:`Runner.command`, safe from any thread at any moment): 
 ``goto`` and ``go`` during a cue ask the robot at once (``robot.request_stop()``) to end
 its stream with the jerk-limited ramp (within a period on the driver process); the
 runner then applies the command. The hold's latency (command → first ramp sample) is
-logged with the command (``hold_latency_ms``) and kept in :attr:`Runner.hold_latencies`.
+logged with the command (``hold_latency_ms``), kept in :attr:`Runner.hold_latencies` and shown
+by :meth:`Runner.status` (``last_hold_ms``). A KeyboardInterrupt (Jupyter's stop button) in
+the middle of a cue brings the arm to rest and stops the show at that cue (phase
+``stopped``), then goes on up.
 
 The runner is one state machine: :class:`Phase` (the phases), :data:`TRANSITIONS` (which
 phase may follow which) and :meth:`Runner._to` (the only place the phase changes). The cue
@@ -235,6 +238,7 @@ class Runner:
                 "countdown_s": round(left, 1), "countdown": _mmss(left) if cur else "",
                 "open_ended": bool(cur and cur.cue.open_ended and not self.auto),
                 "show_time_s": round(s.show_time, 1), "show_total_s": round(self.show.duration, 1),
+                "last_hold_ms": round(self.hold_latencies[-1] * 1e3, 2) if self.hold_latencies else None,
             }
 
     # -- the loop ---------------------------------------------------------------------
