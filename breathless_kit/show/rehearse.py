@@ -136,7 +136,7 @@ def rehearse(sheet, fast: bool = True, faults=None, seed: int = 0, report=None, 
             with open(log_path, "a", encoding="utf-8") as f:
                 f.write(json.dumps({"t_wall": time.time(), "event": "fault", "kind": "crash", "injected": True,
                                     "cue": st.cue, "position": st.position, "show_time": st.show_time,
-                                    "planned_at": crashes[0], "arm_q": read_arm(workdir)}) + "\n")
+                                    "planned_at": crashes[0], "arm_q": settled_arm(workdir)}) + "\n")
                 if st.phase == "done":   # killed while closing a finished show: nothing to resume
                     f.write(json.dumps({"t_wall": time.time(), "event": "recovered", "kind": "crash",
                                         "cue": st.cue, "note": "the show had ended"}) + "\n")
@@ -237,6 +237,24 @@ def build_report(show, log_path, state_path, wall_s=None, runs=None) -> dict:
 ARM_FILE = "arm.npy"
 KILL_JITTER_S = 0.005
 """A crash kills the runner up to this long (wall s) after its show clock passes the crash time."""
+
+
+def settled_arm(workdir, timeout: float = 5.0) -> list | None:
+    """The arm's pose once it stopped changing: after a runner dies, its driver process (which sees its
+    owner gone) still brings the arm to rest and ends; the next runner must find the arm there, and the
+    crash's jump is measured from there."""
+    from ..robot.sim import read_arm as read
+
+    path, last, still = Path(workdir) / ARM_FILE, None, 0
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        got = read(path)
+        still = still + 1 if got == last else 0
+        if still >= 5:                # unchanged for 5 reads 20 ms apart: no process writes it any more
+            break
+        last = got
+        time.sleep(0.02)
+    return last[0] if last else None
 
 
 def read_arm(workdir) -> list | None:
