@@ -251,13 +251,19 @@ class URRobot(URRecovery, Robot):
                     j = 0
                 c.waitPeriod(start)
             if fault is not None:
+                self._remember(sent[:k])          # the ramp continues the last commands sent
                 self._send_ramp(np.asarray(fault.ramp, dtype=float), lookahead, gain)
                 self._forget_motion(history=False)
-                fault.stats = self._finish(stats, sent[:k], stamps[:k], err)
+                fault.stats = self._finish(stats, sent[:k], stamps[:k], err, remember=False)
                 raise fault
         except RobotFault as e:
             self._forget_motion()
             e.stats = self._finish(stats, sent[:k], stamps[:k], err)
+            raise
+        except BaseException as e:  # the owner went away or interrupted: a stop continues what was sent
+            if not isinstance(e, GovernorFault):
+                self._remember(sent[:k])
+                self._forget_motion(history=False)
             raise
         finally:
             if collecting:
