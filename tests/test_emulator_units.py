@@ -311,3 +311,39 @@ def test_fast_legal_servoj_stream_in_bunches_through_the_server_never_stops(look
 def test_too_fast_servoj_stream_in_bunches_still_stops():
     c, _ = _stream_bunched(3.4, 0.2, 1000)  # above π rad/s: the controller must refuse it
     assert c.safety_mode == st.PROTECTIVE_STOP
+
+
+def test_the_watchdog_stops_the_program_after_one_silent_period_and_the_arm_brakes_to_rest():
+    """``setWatchdog(f)`` then silence: the program stops 1/f s after the last input update (not
+    before), the arm brakes at the program-stop deceleration and holds; each update feeds it."""
+    from breathless_kit.robot.emulator.script import Program
+    from breathless_kit.robot.emulator.state import PROGRAM_STOP_DECELERATION, Controller
+
+    events = []
+    c = Controller(on_event=events.append)
+    c.load_program(Program("rtde_control"))
+    c.in_int[0], c.in_double[0] = 35, 10.0          # setWatchdog(10 Hz)
+    c.step()
+    c.in_int[0] = 0
+    c.step()
+    for _ in range(200):                            # fed every period for 0.4 s: nothing happens
+        c.feed_watchdog()
+        c.step()
+    assert c.runtime_state == 2
+    c.mode, c.qd = "speed", np.array([0.6, 0, 0, 0, 0, 0])      # moving when its client falls silent
+    c.speed_target = c.qd.copy()
+    fed = c.time
+    while c.runtime_state == 2:
+        c.step()
+    assert c.time - fed == pytest.approx(0.1, abs=c.dt + 1e-9)
+    stop = [e for e in events if e["kind"] == "watchdog"][0]
+    assert stop["name"] == "stop" and c.watchdog_hz == 0.0      # removed with the program
+    t_stop = c.time
+    while c.mode != "idle":
+        c.step()
+    assert c.time - t_stop == pytest.approx(0.6 / PROGRAM_STOP_DECELERATION, abs=2 * c.dt)
+    assert [e["name"] for e in events if e["kind"] == "watchdog"] == ["stop", "at_rest"]
+    q = c.q.copy()
+    for _ in range(50):
+        c.step()
+    np.testing.assert_array_equal(c.q, q)                        # and holds there

@@ -56,7 +56,7 @@ def test_sigkill_mid_motif_the_controller_stops_the_arm_within_the_watchdog(tmp_
             speed = np.abs(np.subtract(servo[-1]["args"]["q"], servo[-2]["args"]["q"])).max() / DT
             assert speed > 0.05                                          # killed while the arm moved
             # controller time: silent for one watchdog period (plus a step), then the program stop
-            assert 1.0 / WATCHDOG_HZ < stop["t"] - last["t"] <= 1.0 / WATCHDOG_HZ + 3 * DT
+            assert 1.0 / WATCHDOG_HZ - 1e-6 <= stop["t"] - last["t"] <= 1.0 / WATCHDOG_HZ + 3 * DT
             assert stop["args"]["mode"] == "servo"
             braking = stop["args"]["qd_max"] / PROGRAM_STOP_DECELERATION
             assert rest["t"] - stop["t"] <= braking + 3 * DT             # then braked to rest and holds

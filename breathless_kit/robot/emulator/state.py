@@ -187,7 +187,7 @@ class Controller:
         if self.watchdog_hz <= 0 or self.runtime_state != PLAYING:
             return
         silence = self.time - self.last_input
-        if silence > 1.0 / self.watchdog_hz:
+        if silence >= 1.0 / self.watchdog_hz - 1e-9:      # one period without an update (floats: ±1e-9 s)
             self.on_event({"kind": "watchdog", "name": "stop",
                            "args": {"min_frequency": self.watchdog_hz, "silence_s": round(silence, 6),
                                     "qd_max": float(np.abs(self.qd).max()), "mode": self.mode}})
