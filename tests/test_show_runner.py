@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from breathless_kit.robot import connect
-from breathless_kit.robot.sim import SimRobot
+from breathless_kit.robot.sim import SimDancer, SimRobot
 from breathless_kit.show.compile import compile_show
-from breathless_kit.show.rehearse import SimDancer, fault_times, parse_faults, rehearse
+from breathless_kit.show.rehearse import fault_times, parse_faults, rehearse
 from breathless_kit.show.runner import Runner, reentry
 from breathless_kit.show.state import ShowState, load_state, read_log, save_state
 
@@ -32,8 +32,8 @@ def events(log, name):
 
 def test_faults_recovered_in_process(short, tmp_path):
     faults = [(12.0, "protective_stop"), (35.0, "disconnect"), (60.0, "timeout"), (75.0, "protective_stop")]
-    r = Runner(short, lambda: connect("sim", seed=4), tmp_path / "state.json", tmp_path / "log.jsonl", auto=True,
-               dancer=SimDancer(4), faults=faults, durable=False)
+    r = Runner(short, lambda: connect("sim", seed=4, dancer=SimDancer(4), faults=faults), tmp_path / "state.json",
+               tmp_path / "log.jsonl", auto=True, durable=False)
     state = r.run()
     log = read_log(tmp_path / "log.jsonl")
     assert state.phase == "done"
@@ -55,11 +55,11 @@ class Decelerating(SimRobot):
 
     STOP_S = 0.6
 
-    def _trigger(self, kind):
+    def _trigger(self, kind, fault_id=None):
         self.hit_q = self.q.copy()
         if kind == "protective_stop":
             self.q = self.q + self.qd * self.STOP_S / 2      # v²/2a with a = v / STOP_S
-        super()._trigger(kind)
+        super()._trigger(kind, fault_id)
 
 
 class StaleCommand(Decelerating):
@@ -76,12 +76,11 @@ def _stop_mid_motion(short, tmp_path, cls):
     robots = []
 
     def factory():
-        robots.append(cls(seed=5))
+        # the fault lands inside the first motif cue's body ("Alarm"), while the arm is moving
+        robots.append(cls(seed=5, dancer=SimDancer(5), faults=[(14.0, "protective_stop")]))
         return robots[-1]
 
-    # the fault lands inside the first motif cue's body ("Alarm"), while the arm is moving
-    r = Runner(short, factory, tmp_path / "s.json", tmp_path / "l.jsonl", auto=True, dancer=SimDancer(5),
-               faults=[(14.0, "protective_stop")], durable=False)
+    r = Runner(short, factory, tmp_path / "s.json", tmp_path / "l.jsonl", auto=True, durable=False)
     r.run()
     log = read_log(tmp_path / "l.jsonl")
     return robots[0], events(log, "fault"), events(log, "resume")
@@ -116,7 +115,7 @@ def test_reentry_starts_at_rest_on_the_body(short):
 
 def test_operator_commands(short, tmp_path):
     state, log_path = tmp_path / "state.json", tmp_path / "log.jsonl"
-    r = Runner(short, lambda: connect("sim", seed=1), state, log_path, auto=False, dancer=SimDancer(1), durable=False)
+    r = Runner(short, lambda: connect("sim", seed=1, dancer=SimDancer(1)), state, log_path, auto=False, durable=False)
     for c in [("go", None), ("skip", 2), ("hold", None), ("go", None), ("goto", 5), ("stop", None)]:
         r.command(*c)
     final = r.run()
@@ -127,8 +126,8 @@ def test_operator_commands(short, tmp_path):
     assert [e["cue"] for e in events(log, "cue_end")] == [0, 2]       # skipped away from 0, jumped away from 2
     assert load_state(state).cue == 5
     # run again: it resumes at cue 6 (index 5), not from the top
-    r2 = Runner(short, lambda: connect("sim", q0=load_state(state).robot_q, seed=2), state, log_path, auto=True,
-                dancer=SimDancer(2), durable=False)
+    r2 = Runner(short, lambda: connect("sim", q0=load_state(state).robot_q, seed=2, dancer=SimDancer(2)), state,
+                log_path, auto=True, durable=False)
     assert r2.run().phase == "done"
     log = read_log(log_path)
     assert events(log, "runner_start")[-1]["cue"] == 5
@@ -148,8 +147,8 @@ def test_too_fast_teach_recording_is_slowed_and_replayed(short, tmp_path):
             else:
                 super().before(kind, robot, seconds)
 
-    r = Runner(short, lambda: connect("sim", seed=3), tmp_path / "s.json", tmp_path / "l.jsonl", auto=True, dancer=Rushed(3),
-               durable=False)
+    r = Runner(short, lambda: connect("sim", seed=3, dancer=Rushed(3)), tmp_path / "s.json", tmp_path / "l.jsonl",
+               auto=True, durable=False)
     assert r.run().phase == "done"
     log = read_log(tmp_path / "l.jsonl")
     rec = events(log, "teach_recorded")[0]
@@ -254,3 +253,57 @@ def test_fault_plan():
     assert fault_times({"crash": 3, "timeout": 2}, 1000.0, seed=5) == plan
     assert sorted(k for _, k in plan) == ["crash"] * 3 + ["timeout"] * 2
     assert os.environ.get("SDL_AUDIODRIVER") == "dummy"
+
+
+def test_hold_from_another_thread_ramps_the_arm_to_rest_while_a_cue_plays(short, tmp_path):
+    """The widget, the console and OSC call ``command`` from their own threads: the hold reaches the
+    robot at once (the driver process of the real-time sim), the arm ramps to rest, the phase says so."""
+    import threading
+
+    from breathless_kit.show.runner import Phase
+
+    r = Runner(short, lambda: connect("sim", realtime=True, dancer=SimDancer(6)), tmp_path / "s.json",
+               tmp_path / "l.jsonl", durable=False)
+    cue = next(p.cue.index for p in short.plans if p.cue.kind == "motif")
+    player = threading.Thread(target=r.play_cue, args=(cue,))
+    player.start()
+    try:
+        end = time.monotonic() + 30
+        while not (r.phase == Phase.BODY and r.state.position > 1.0) and time.monotonic() < end:
+            time.sleep(0.01)
+        assert r.phase == Phase.BODY
+        moving = np.abs(r.robot.state().qd).max()
+        r.command("hold")
+        end = time.monotonic() + 3
+        while r.phase != Phase.HELD and time.monotonic() < end:
+            time.sleep(0.005)
+        assert r.phase == Phase.HELD and r.status()["phase"] == "held"
+        assert moving > 0.01 and np.abs(r.robot.state().qd).max() < 1e-3       # was moving, now at rest
+        hold = [e for e in r.log.events if e["event"] == "command" and e["command"] == "hold"]
+        assert len(hold) == 1 and 0 <= hold[0]["hold_latency_ms"] < 500 and r.hold_latencies
+        assert r.status()["last_hold_ms"] == pytest.approx(hold[0]["hold_latency_ms"], abs=0.01)
+    finally:
+        r.command("stop")
+        player.join(10)
+        r.robot.close()
+    assert not player.is_alive() and r.state.phase == "stopped"
+
+
+def test_a_kernel_interrupt_during_a_cue_stops_the_arm_and_says_stopped(short, tmp_path):
+    import _thread
+    import threading
+
+    r = Runner(short, lambda: connect("sim", realtime=True, dancer=SimDancer(7)), tmp_path / "s.json",
+               tmp_path / "l.jsonl", durable=False)
+    cue = next(p.cue.index for p in short.plans if p.cue.kind == "motif")
+    threading.Timer(2.5, _thread.interrupt_main).start()       # Jupyter's stop button, mid-cue
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            r.play_cue(cue)
+        assert r.state.phase == "stopped" and r.status()["phase"] == "stopped"
+        assert load_state(tmp_path / "s.json").phase == "stopped"          # what the display reads too
+        assert np.abs(r.robot.state().qd).max() < 1e-3
+        log = read_log(tmp_path / "l.jsonl")
+        assert [e["event"] for e in log][-2:] == ["interrupted", "show_end"] and log[-1]["phase"] == "stopped"
+    finally:
+        r.robot.close()

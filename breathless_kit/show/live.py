@@ -57,7 +57,7 @@ class LiveShow:
         from .compile import compile_show
         from .display import CueDisplay
         from .lighting import Lighting
-        from .rehearse import SimDancer
+        from ..robot.sim import SimDancer
         from .runner import Runner
 
         kind, _ = parse_robot(robot)
@@ -79,10 +79,9 @@ class LiveShow:
             print("closing the show opened before on the same state file (its arm comes to rest first)")
             before.close()
         realtime = (not running_in_ci()) if realtime is None else bool(realtime)
-        options = {"realtime": realtime} if kind == "sim" else {}
+        options = {"realtime": realtime, "dancer": SimDancer()} if kind == "sim" else {}
         self.runner = Runner(self.show, lambda: connect(robot, profile=profile, **options), state,
-                             log or state.with_name("show.jsonl"), auto=True,
-                             dancer=SimDancer() if kind == "sim" else None, audio=Player(enabled=audio),
+                             log or state.with_name("show.jsonl"), auto=True, audio=Player(enabled=audio),
                              lighting=Lighting(osc), profile=profile, durable=kind != "sim")
         self.wait = running_in_ci() if wait is None else bool(wait)
         self._lock = threading.RLock()
