@@ -48,8 +48,19 @@ test: setup chromium
 bench: setup
 	@$(PY) -m benchmarks
 
+# JupyterLab on 127.0.0.1 with a fresh token, printed with its URL; as root (containers,
+# cloud boxes) it passes --allow-root and says so. From another machine: ssh -L PORT:127.0.0.1:PORT.
+LAB_PORT ?= 8888
+LAB_DIR  ?= notebooks
+LAB_ARGS ?=
 lab: setup
-	@$(VENV)/bin/jupyter lab --ip=127.0.0.1 --notebook-dir=notebooks
+	@token=$$($(PY) -c 'import secrets; print(secrets.token_hex(24))'); \
+	root=; if [ "$$(id -u)" = 0 ]; then root=--allow-root; \
+	  echo "running as root (a container or a cloud box?): passing --allow-root to JupyterLab"; fi; \
+	echo "JupyterLab: http://127.0.0.1:$(LAB_PORT)/lab?token=$$token"; \
+	echo "  (another machine: ssh -L $(LAB_PORT):127.0.0.1:$(LAB_PORT) THIS_HOST, then open the same URL)"; \
+	JUPYTER_TOKEN=$$token exec $(VENV)/bin/jupyter lab --ip=127.0.0.1 --port=$(LAB_PORT) \
+	  --ServerApp.port_retries=0 --notebook-dir=$(LAB_DIR) $$root $(LAB_ARGS)
 
 clean:
 	rm -rf out .pytest_cache

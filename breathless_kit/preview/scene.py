@@ -4,7 +4,9 @@ Everything is a meshcat path (``scene.vis["stage"]["robot"]["forearm_link"]``) s
 meshcat's four verbs. By default no server runs: a :class:`~.offline.RecordingWindow` keeps the
 scene in this process and writes the offline HTML itself (the viewer script and every
 command inlined, so the file opens from ``file://``). ``live=True`` starts meshcat's
-server on 127.0.0.1 instead (see :mod:`breathless_kit.preview.server`).
+server on 127.0.0.1 instead (see :mod:`breathless_kit.preview.server`); ``show()`` then
+displays it through the Jupyter server (jupyter-server-proxy), so the same notebook
+works on this machine, on JupyterHub or through an SSH tunnel to the Jupyter port.
 
 Stage frame (``vis["stage"]``): z up, the floor at z = 0; the robot's ``base`` sits on
 the stand at ``(0, 0, stand_height)`` with the audience at +x and the dancer stage
@@ -12,9 +14,13 @@ right (−y). Trajectories are ``(t, q)``: t (N,) seconds, q (N, 6) radians.
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import html
+import io
+import json
 import math
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -132,11 +138,16 @@ class StageScene:
         return path
 
     def show(self, height: int = 420):
-        """Display in JupyterLab: the live viewer when a server runs, else the offline page inline."""
+        """Display in JupyterLab: the live viewer when a server runs, else the offline page inline.
+
+        The live viewer is loaded through the Jupyter server that serves the notebook
+        (``<base URL>proxy/127.0.0.1:<port>/breathless/``, base URL read from the page),
+        so it needs no port of its own open to the browser.
+        """
         from IPython.display import HTML
 
         if self.server is not None:
-            return self.vis.jupyter_cell(height=height)
+            return HTML(live_viewer_html(self.server.proxy_path, self.server.viewer_url, height))
         doc = html.escape(self.static_html(), quote=True)
         return HTML(f'<div style="width: 100%; height: {height}px"><iframe srcdoc="{doc}" '
                     f'style="width: 100%; height: 100%; border: none"></iframe></div>')
@@ -152,6 +163,44 @@ class StageScene:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def live_viewer_html(proxy_path: str, direct_url: str, height: int = 420) -> str:
+    """An output cell's iframe onto the live viewer, loaded through the Jupyter server.
+
+    A small script reads the Jupyter base URL from the page (JupyterLab and Notebook 7
+    publish it in ``#jupyter-config-data``; JupyterHub's ``/user/NAME/`` included) and
+    points the iframe at ``base + proxy_path``. When the proxy does not answer (the
+    Jupyter server lacks jupyter-server-proxy) it says so and falls back to
+    ``direct_url``, which only a browser on the kernel's machine can reach.
+    """
+    frame_id = f"breathless-live-{uuid.uuid4().hex[:12]}"  # unique across kernel restarts
+    config = {"proxy": proxy_path, "direct": direct_url, "id": frame_id}
+    return f"""<div style="height: {height}px; width: 100%; overflow: hidden; resize: both">
+<iframe id="{frame_id}" title="live 3D preview" style="width: 100%; height: 100%; border: none"></iframe>
+</div>
+<div id="{frame_id}-note" style="font-size: 12px; color: #a33"></div>
+<script>
+(function () {{
+  var c = {json.dumps(config)};
+  var frame = document.getElementById(c.id), note = document.getElementById(c.id + "-note");
+  var base = "/";
+  try {{
+    base = JSON.parse(document.getElementById("jupyter-config-data").textContent).baseUrl || "/";
+  }} catch (e) {{}}
+  if (base.slice(-1) !== "/") base += "/";
+  var url = base + c.proxy;
+  fetch(url, {{credentials: "same-origin", cache: "no-store"}}).then(function (r) {{
+    if (!r.ok) throw new Error("HTTP " + r.status);
+    frame.src = url;
+  }}).catch(function (e) {{
+    note.textContent = "The Jupyter server does not forward the live preview (" + e.message +
+      "): install jupyter-server-proxy where JupyterLab runs. Trying " + c.direct +
+      ", which works only in a browser on the kernel's machine.";
+    frame.src = c.direct;
+  }});
+}})();
+</script>"""
 
 
 @functools.lru_cache(maxsize=1)
@@ -212,7 +261,8 @@ def stage_scene(stand_height: float | None = None, q=None, *, stage=None, live: 
         from .server import MeshcatServer
 
         server = MeshcatServer()
-        vis = meshcat.Visualizer(zmq_url=server.zmq_url)
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints a URL no browser elsewhere can open
+            vis = meshcat.Visualizer(zmq_url=server.zmq_url)
     else:
         vis = meshcat.Visualizer(window=RecordingWindow())
     scene = StageScene(vis, stand_height, server=server)

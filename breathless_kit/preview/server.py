@@ -5,6 +5,15 @@ it running. :class:`MeshcatServer` runs the same server through this module's en
 point, which also watches the parent process and exits as soon as it is gone.
 ``close()`` (or leaving the ``with`` block, or interpreter exit) stops it.
 
+The browser reaches the server through the Jupyter server, never directly: meshcat's
+server stays on 127.0.0.1 and ``jupyter-server-proxy`` forwards
+``<jupyter base URL>/proxy/127.0.0.1:<port>/`` to it, HTTP and WebSocket alike, so the
+live preview works wherever the notebook does (JupyterHub, an SSH tunnel to the Jupyter
+port only, a container). meshcat's own page connects its WebSocket to the host's root,
+which a proxied page cannot; the server therefore also serves :data:`VIEWER_PATH`, the
+same viewer connecting to the WebSocket *relative* to the page (``../``), which is
+meshcat's ``/`` both directly and through the proxy.
+
 Run by hand: ``python -m breathless_kit.preview.server --parent PID``.
 """
 from __future__ import annotations
@@ -15,6 +24,27 @@ import subprocess
 import sys
 import threading
 import time
+
+VIEWER_PATH = "/breathless/"
+"""The server's viewer page that finds its WebSocket relative to itself (works proxied)."""
+
+_VIEWER_PAGE = """<!DOCTYPE html>
+<html>
+<head><meta charset="utf-8"><title>breathless-kit live preview</title>
+<style>body {margin: 0;} #meshcat-pane {width: 100vw; height: 100vh; overflow: hidden;}</style>
+</head>
+<body>
+<div id="meshcat-pane"></div>
+<script src="../static/main.min.js"></script>
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+var socket = new URL("../", location.href);
+socket.protocol = location.protocol === "https:" ? "wss:" : "ws:";
+viewer.connect(socket.href);
+</script>
+</body>
+</html>
+"""
 
 
 class MeshcatServer:
@@ -39,6 +69,17 @@ class MeshcatServer:
                 self.close()
                 raise RuntimeError(f"the meshcat server gave no address within {timeout:g} s")
         self.zmq_url, self.web_url = urls["zmq_url"], urls["web_url"]
+        self.port = int(self.web_url.rsplit(":", 1)[1].split("/", 1)[0])
+
+    @property
+    def viewer_url(self) -> str:
+        """The viewer page, direct (``http://127.0.0.1:<port>/breathless/``): for this machine only."""
+        return f"http://127.0.0.1:{self.port}{VIEWER_PATH}"
+
+    @property
+    def proxy_path(self) -> str:
+        """The viewer page below the Jupyter server's base URL, through jupyter-server-proxy."""
+        return f"proxy/127.0.0.1:{self.port}{VIEWER_PATH}"
 
     @property
     def running(self) -> bool:
@@ -84,9 +125,24 @@ def main(argv=None) -> None:
     from .offline import import_meshcat
 
     import_meshcat()
+    import tornado.web
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
-    bridge = ZMQWebSocketBridge(host="127.0.0.1")
+    class ViewerPage(tornado.web.RequestHandler):
+        def get(self):
+            self.set_header("Content-Type", "text/html; charset=utf-8")
+            self.set_header("Cache-Control", "no-store")
+            self.write(_VIEWER_PAGE)
+
+    class Bridge(ZMQWebSocketBridge):
+        """meshcat's bridge plus :data:`VIEWER_PATH`."""
+
+        def make_app(self):
+            app = super().make_app()
+            app.add_handlers(r".*", [(VIEWER_PATH, ViewerPage)])
+            return app
+
+    bridge = Bridge(host="127.0.0.1")
     print(f"zmq_url={bridge.zmq_url}")
     print(f"web_url={bridge.web_url}")
     try:
