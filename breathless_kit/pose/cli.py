@@ -12,7 +12,8 @@ def register(sub):
     p.add_argument("keypoints", nargs="?", metavar="KEYPOINT_DIR",
                    help="an OpenPose --write_json folder (<name>_<frame:012d>_keypoints.json)")
     p.add_argument("--video", metavar="FILE", help="a video file instead (MediaPipe Pose, offline)")
-    p.add_argument("--fps", type=float, help="frame rate of a keypoint folder (default 30); videos carry their own")
+    p.add_argument("--fps", type=float, help="frame rate of a keypoint folder (default: its clip.json, else 30); "
+                                             "videos carry their own")
     p.add_argument("--threshold", type=float,
                    help="FFT threshold: zero rfft coefficients below it (default 20, as published)")
     p.add_argument("--cutoff", type=float, metavar="HZ",
@@ -30,7 +31,10 @@ def _cmd_fit_pose(args) -> int:
     import math
     import sys
 
+    from pathlib import Path
+
     from ..errors import UserError
+    from .clip import CLIP_FILE, recorded_fps
     from .pipeline import fit_pose
 
     if (args.keypoints is None) == (args.video is None):
@@ -45,7 +49,16 @@ def _cmd_fit_pose(args) -> int:
                                 ("-o", args.output, (".yaml", ".yml"))):
         if path and not path.lower().endswith(endings):
             raise UserError(f"{flag} {path}: give a {' or '.join(endings)} file")
-    result = fit_pose(args.keypoints, video=args.video, fps=args.fps, threshold=args.threshold,
+    fps, fps_from = args.fps, ""
+    if fps is None and args.keypoints is not None and Path(args.keypoints).is_dir():
+        fps = recorded_fps(args.keypoints)
+        if fps is not None:
+            fps_from = f" (recorded in {CLIP_FILE})"
+        else:
+            fps = 30.0
+            print(f"{args.keypoints}: no {CLIP_FILE} recording the frame rate; assuming 30 fps "
+                  f"(give --fps, or write {{\"fps\": N}} to {Path(args.keypoints) / CLIP_FILE})", file=sys.stderr)
+    result = fit_pose(args.keypoints, video=args.video, fps=fps, threshold=args.threshold,
                       cutoff=args.cutoff, arm=args.arm, name=args.name,
                       progress=not args.json and sys.stderr.isatty())
     written = []
@@ -59,7 +72,7 @@ def _cmd_fit_pose(args) -> int:
         print(json.dumps(result.summary()))
         return 0
     s = result.summary()
-    print(f"{result.keypoints.source}: {s['frames']} frames at {s['fps']:g} fps, {s['arm']} arm, "
+    print(f"{result.keypoints.source}: {s['frames']} frames at {s['fps']:g} fps{fps_from}, {s['arm']} arm, "
           f"{s['frames_filled']} frames filled, {result.filter}")
     if not result.angles.hand_found:
         print("  the hand was not detected: wrist_1 and wrist_3 hold their offsets")

@@ -2,7 +2,7 @@
 
 - :func:`make_openpose_clip` — an OpenPose ``--write_json`` folder of a dancer whose arm
   angles are known exactly (sums of sinusoids, optional pixel noise, dropouts, a
-  bystander), plus the truth.
+  bystander), its frame rate in ``clip.json`` (:mod:`.clip`), plus the truth.
 - :func:`make_astronaut_clip` — a short video of a real photo of a person (scikit-image's
   ``astronaut``, shipped inside the wheel) panned, zoomed and turned by a known transform.
 - :func:`regenerate` — rewrites the committed ``media/`` files:
@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .clip import write_clip_info
 from .keypoints import ARMS
 
 SEGMENTS = (60.0, 95.0, 85.0, 28.0, 22.0)
@@ -125,6 +126,7 @@ def make_openpose_clip(folder, seconds: float = 10.0, fps: float = 25.0, *, nois
     folder.mkdir(parents=True, exist_ok=True)
     for old in folder.glob("*_keypoints.json"):
         old.unlink()
+    write_clip_info(folder, fps)
     rng = np.random.default_rng(seed)
     F = int(round(seconds * fps))
     t = np.arange(F) / fps

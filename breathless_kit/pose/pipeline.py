@@ -81,7 +81,8 @@ class PoseResult:
 
 
 def load_keypoints(source=None, *, video=None, fps: float | None = None, progress: bool = True) -> Keypoints:
-    """:class:`Keypoints` from an OpenPose folder (``source``, at ``fps``, default 30) or a ``video``."""
+    """:class:`Keypoints` from an OpenPose folder (``source``, at ``fps``, default: the rate its
+    ``clip.json`` records, else 30) or a ``video``."""
     if isinstance(source, Keypoints):
         return source
     if (source is None) == (video is None):
@@ -92,9 +93,12 @@ def load_keypoints(source=None, *, video=None, fps: float | None = None, progres
         return read_video(video, progress=progress, fps=fps)
     if Path(source).is_file():
         raise UserError(f"{source}: is a file; give the keypoint folder, or --video {source} for a video")
+    from .clip import recorded_fps
     from .openpose import read_openpose
 
-    return read_openpose(source, fps=30.0 if fps is None else fps)
+    if fps is None:  # the folder's clip.json, else OpenPose's usual 30
+        fps = recorded_fps(source) or 30.0
+    return read_openpose(source, fps=fps)
 
 
 def filter_angles(H: np.ndarray, fps: float, threshold: float | None = None, cutoff: float | None = None):
