@@ -205,8 +205,9 @@ def readout_html(rows: list[ReadoutRow], profile: str = "") -> str:
 @dataclass
 class DesignView:
     """What one slider change redraws: ``t`` (N,) s and ``q`` (N, 6) rad and the joint
-    curves drawn as ``plot_svg``, the ``readout`` rows and ``status`` (the worst light),
-    the meshcat ``animation`` message, the ``motif`` itself and any ``problems`` (text)."""
+    curves drawn as ``plot_svg`` (and piecewise as ``plot_rows``: one SVG per joint, then the
+    time axis), the ``readout`` rows and ``status`` (the worst light), the meshcat
+    ``animation`` message, the ``motif`` itself and any ``problems`` (text)."""
 
     motif: Motif
     t: np.ndarray
@@ -217,6 +218,7 @@ class DesignView:
     readout_html: str
     plot_svg: str = ""
     problems: list[str] = field(default_factory=list)
+    plot_rows: tuple[str, ...] = ()
 
 
 def update(*, base: Motif | None = None, name: str = "design", profile: str = "stage",
@@ -241,10 +243,11 @@ def update(*, base: Motif | None = None, name: str = "design", profile: str = "s
         from .preview.scene import animation_command
 
         animation = animation_command(t, q, fps=fps)
-    from .preview.plot import joints_svg
+    from .preview.plot import joint_rows_svg, joints_svg
 
+    plot_rows = joint_rows_svg(t, q)
     return DesignView(motif, t, q, rows, status, animation, readout_html(rows, profile),
-                      joints_svg(t, q), problems)
+                      joints_svg(t, q, rows=plot_rows), problems, tuple(plot_rows))
 
 
 def save(values: dict, path, name: str = "design", base: Motif | None = None):

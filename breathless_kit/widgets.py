@@ -3,9 +3,10 @@
 - :func:`interact` — call ``callback(**initial)`` once, return at once under CI, and
   only then bind the controls so each change calls it again.
 - :func:`design_panel` — the design notebook: sliders per joint over
-  :func:`breathless_kit.design.update`, the joint curves (an SVG: redrawn in about a
-  millisecond, where a matplotlib figure takes 100+ ms), the 3D preview, the readout
-  and a save button.
+  :func:`breathless_kit.design.update`, the joint curves (one small SVG per joint: a
+  change sends only the rows that moved, where a matplotlib figure takes 100+ ms), the
+  3D preview (:class:`Debounced`: it follows once the sliders rest, off the plot's
+  path), the readout and a save button.
 - :func:`run_with_stop` — every blocking loop runs beside a Stop button that ends it
   and removes itself.
 
@@ -14,6 +15,7 @@ ipywidgets, IPython and matplotlib are imported inside the functions.
 from __future__ import annotations
 
 import threading
+import traceback
 from pathlib import Path
 
 from .ci import running_in_ci
@@ -67,6 +69,54 @@ def run_with_stop(loop, label: str = "Stop"):
     return thread
 
 
+PREVIEW_QUIET = 0.25
+"""Seconds without a newer slider value before the design panel's 3D preview follows."""
+
+
+class Debounced:
+    """Run ``work(item)`` in a thread for the latest submitted item, once ``quiet``
+    seconds pass without a newer one (a drag, key repeats or quick changes send one).
+
+    ``submit`` returns at once. An exception in ``work`` is shown in ``output`` (an
+    ``ipywidgets.Output``, since a thread's print goes to JupyterLab's log) or printed
+    to stderr when there is none; the thread goes on with the next item.
+    """
+
+    def __init__(self, work, quiet: float = PREVIEW_QUIET, output=None):
+        self.work, self.quiet, self.output = work, float(quiet), output
+        self._item, self._lock, self._wake = None, threading.Lock(), threading.Event()
+        self.done = 0
+        threading.Thread(target=self._run, daemon=True, name="breathless-debounced").start()
+
+    def submit(self, item) -> None:
+        with self._lock:
+            self._item = item
+        self._wake.set()
+
+    def _run(self) -> None:
+        while True:
+            self._wake.wait()
+            self._wake.clear()
+            while self._wake.wait(self.quiet):  # newer items keep coming: wait for quiet
+                self._wake.clear()
+            with self._lock:
+                item, self._item = self._item, None
+            if item is None:
+                continue
+            try:
+                self.work(item)
+            except Exception as e:  # noqa: BLE001 — shown to the user, the thread goes on
+                if self.output is None:
+                    traceback.print_exc()
+                else:
+                    self.output.append_stderr(f"3D preview not updated: {type(e).__name__}: {e}\n")
+            self.done += 1
+
+
+def _row_height(svg: str) -> int:
+    return int(svg.split('height="', 1)[1].split('"', 1)[0])
+
+
 def design_panel(motif=None, path="motifs/design.yaml", *, live: bool | None = None, profile: str = "stage"):
     """The design notebook's controls over :func:`breathless_kit.design.update`.
 
@@ -79,7 +129,7 @@ def design_panel(motif=None, path="motifs/design.yaml", *, live: bool | None = N
 
     from . import design
     from .motif import FACINGS
-    from .preview.scene import stage_scene
+    from .preview.scene import animation_command, stage_scene
     from .ur5e import JOINT_NAMES
 
     ci = running_in_ci()
@@ -88,19 +138,32 @@ def design_panel(motif=None, path="motifs/design.yaml", *, live: bool | None = N
     name = motif.name if motif is not None else "design"
     first = design.update(base=motif, name=name, profile=profile, **initial)
 
-    plot = w.HTML(first.plot_svg)
+    # The curves: one HTML widget per joint row (and the time axis), so that a change
+    # sends only the rows whose curve moved; the readout and status likewise.
+    curves = [w.HTML(svg, layout=w.Layout(margin="0", height=f"{_row_height(svg)}px")) for svg in first.plot_rows]
+    plot = w.VBox(curves, layout=w.Layout(grid_gap="0"))
+    plot.add_class("breathless-design-plot")
     readout = w.HTML(first.readout_html)
+    readout.add_class("breathless-design-readout")
     scene = stage_scene(q=first.q[0], live=live)
     scene.publish(first.animation)
     status = w.HTML()
+    messages = w.Output()
+    preview = Debounced(lambda view: scene.publish(animation_command(view.t, view.q)),
+                        quiet=PREVIEW_QUIET, output=messages) if scene.server is not None else None
 
     def redraw(**values):
-        view = design.update(base=motif, name=name, profile=profile, **values)
-        plot.value = view.plot_svg
-        readout.value = view.readout_html
-        if scene.server is not None:
-            scene.publish(view.animation)
-        status.value = "<br>".join(view.problems)
+        view = design.update(base=motif, name=name, profile=profile, animate=False, **values)
+        for widget, svg in zip(curves, view.plot_rows):
+            if widget.value != svg:
+                widget.value = svg
+        if readout.value != view.readout_html:
+            readout.value = view.readout_html
+        problems = "<br>".join(view.problems)
+        if status.value != problems:
+            status.value = problems
+        if preview is not None:  # the 3D view follows once the plot is sent, off its path
+            preview.submit(view)
         return view
 
     if ci:  # one static rendering, nothing to bind
@@ -137,6 +200,6 @@ def design_panel(motif=None, path="motifs/design.yaml", *, live: bool | None = N
     save_button.on_click(on_save)
     interact(redraw, controls, initial=initial)
     display(w.VBox([w.HBox([controls["facing"], controls["duration"]]), joint_tabs,
-                    w.HBox([save_path, save_button, saved]), readout, status, plot]))
+                    w.HBox([save_path, save_button, saved]), readout, status, messages, plot]))
     display(scene.show(height=420))
     return first

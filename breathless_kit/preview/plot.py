@@ -5,6 +5,7 @@ importing the kit stays fast. Trajectories are ``(t, q)``: t (N,) s, q (N, 6) ra
 """
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 
@@ -109,12 +110,11 @@ def compare_joint(t, curves: dict, joint: str = "elbow", *, title: str | None = 
     return fig
 
 
-def joints_svg(t, q, *, width: int = 680, row_height: int = 64, max_points: int = 600) -> str:
-    """The six joint curves as a small inline SVG (for live redraws: ~1 ms, no matplotlib).
+def joint_rows_svg(t, q, *, width: int = 680, row_height: int = 64, max_points: int = 600) -> list[str]:
+    """:func:`joints_svg` in pieces: one standalone ``<svg>`` per joint row, then the time axis.
 
-    t : (N,) s, q : (N, 6) rad. Each row is zoomed onto its curve like :func:`plot_joints`;
-    a position limit inside the row's range is drawn dashed red, and each row says how far
-    the curve stays from its limit. Polyline ``i`` carries ``data-joint`` = the joint name.
+    A row depends only on its own joint's curve (and the time span), so a slider change
+    that moves one joint changes one string: the design panel sends only those.
     """
     t = np.asarray(t, dtype=float)
     q = np.asarray(q, dtype=float)
@@ -124,22 +124,21 @@ def joints_svg(t, q, *, width: int = 680, row_height: int = 64, max_points: int 
     x = left + (td - td[0]) / span * (width - left - right)
     rows = []
     for j, name in enumerate(ur5e.JOINT_NAMES):
-        y0 = top + j * row_height
         lim = float(ur5e.POSITION_LIMIT[j])
         lo, hi = float(qdec[:, j].min()), float(qdec[:, j].max())
         pad = max(0.2, 0.15 * (hi - lo))
         vlo, vhi = max(-lim * 1.05, lo - pad), min(lim * 1.05, hi + pad)
 
         def yof(v):
-            return y0 + (row_height - 8) * (vhi - v) / (vhi - vlo)
+            return top + (row_height - 8) * (vhi - v) / (vhi - vlo)
 
-        points = " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(x, yof(qdec[:, j])))
+        points = _points(x, yof(qdec[:, j]))
         margin = math.degrees(lim - max(abs(lo), abs(hi)))
-        parts = [f'<rect x="{left}" y="{y0}" width="{width - left - right}" height="{row_height - 8}" '
+        parts = [f'<rect x="{left}" y="{top}" width="{width - left - right}" height="{row_height - 8}" '
                  f'fill="#fafafa" stroke="#ddd"/>',
-                 f'<text x="4" y="{y0 + 16}" font-size="11">{name}</text>',
-                 f'<text x="4" y="{y0 + 30}" font-size="9" fill="#666">{vlo:.2f}…{vhi:.2f} rad</text>',
-                 f'<text x="4" y="{y0 + 43}" font-size="9" fill="{"#c62828" if margin < 0 else "#666"}">'
+                 f'<text x="4" y="{top + 16}" font-size="11">{name}</text>',
+                 f'<text x="4" y="{top + 30}" font-size="9" fill="#666">{vlo:.2f}…{vhi:.2f} rad</text>',
+                 f'<text x="4" y="{top + 43}" font-size="9" fill="{"#c62828" if margin < 0 else "#666"}">'
                  f'{margin:.0f}° to limit</text>']
         for v in (-lim, lim):
             if vlo <= v <= vhi:
@@ -147,12 +146,38 @@ def joints_svg(t, q, *, width: int = 680, row_height: int = 64, max_points: int 
                              f'stroke="#c62828" stroke-dasharray="4 3"/>')
         parts.append(f'<polyline data-joint="{name}" fill="none" stroke="#1f77b4" stroke-width="1.4" '
                      f'points="{points}"/>')
-        rows.append("".join(parts))
-    height = top + 6 * row_height + 14
-    axis = (f'<text x="{left}" y="{height - 2}" font-size="10">{td[0]:g} s</text>'
-            f'<text x="{width - right}" y="{height - 2}" font-size="10" text-anchor="end">{td[-1]:g} s</text>')
+        rows.append(_svg(width, row_height, "".join(parts)))
+    axis = (f'<text x="{left}" y="12" font-size="10">{td[0]:g} s</text>'
+            f'<text x="{width - right}" y="12" font-size="10" text-anchor="end">{td[-1]:g} s</text>')
+    return rows + [_svg(width, 14, axis)]
+
+
+def _points(x: np.ndarray, y: np.ndarray) -> str:
+    """An SVG ``points`` list at 0.1 px (cached: a slider change leaves most rows as they were)."""
+    return _points_cached(np.round(x, 1).tobytes(), np.round(y, 1).tobytes())
+
+
+@functools.lru_cache(maxsize=64)
+def _points_cached(xb: bytes, yb: bytes) -> str:
+    return " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(np.frombuffer(xb), np.frombuffer(yb)))
+
+
+def _svg(width: int, height: int, body: str) -> str:
     return (f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
-            f'font-family="sans-serif">{"".join(rows)}{axis}</svg>')
+            f'font-family="sans-serif">{body}</svg>')
+
+
+def joints_svg(t, q, *, width: int = 680, row_height: int = 64, max_points: int = 600, rows=None) -> str:
+    """The six joint curves as a small inline SVG (for live redraws: ~1 ms, no matplotlib).
+
+    t : (N,) s, q : (N, 6) rad. Each row is zoomed onto its curve like :func:`plot_joints`;
+    a position limit inside the row's range is drawn dashed red, and each row says how far
+    the curve stays from its limit. Polyline ``i`` carries ``data-joint`` = the joint name.
+    ``rows``: :func:`joint_rows_svg`'s pieces when already made (stacked, not redrawn).
+    """
+    rows = joint_rows_svg(t, q, width=width, row_height=row_height, max_points=max_points) if rows is None else rows
+    nested = "".join(r.replace("<svg ", f'<svg y="{k * row_height}" ', 1) for k, r in enumerate(rows))
+    return _svg(width, 6 * row_height + 14, nested)
 
 
 def _fit_limits(ax, y: np.ndarray, lim: float) -> None:
