@@ -38,6 +38,37 @@ _VIEWER_PAGE = """<!DOCTYPE html>
 <script src="../static/main.min.js"></script>
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+// Served through the Jupyter server, this frame shares the notebook page's main thread:
+// draw at most FPS frames a second, and while the person works the notebook (a key, a
+// click, a drag) hold drawing and scene updates until HOLD ms after their last input,
+// so that the notebook's own redraws (the plot a slider changes) come first.
+(function () {
+  var FPS = __FPS__, HOLD = __HOLD__, last = 0, holdUntil = 0, queue = [];
+  var handle = viewer.handle_command_message.bind(viewer);
+  function held() { return performance.now() < holdUntil; }
+  function hold() { holdUntil = performance.now() + HOLD; }
+  try {
+    var page = window.parent.document;
+    ["keydown", "pointerdown", "pointerup", "wheel"].forEach(function (name) {
+      page.addEventListener(name, hold, true);
+    });
+    page.addEventListener("pointermove", function (e) { if (e.buttons) hold(); }, true);
+  } catch (e) {}  // another origin (no proxy): nothing to share
+  viewer.handle_command_message = function (message) {
+    if (held() || queue.length) queue.push(message); else handle(message);
+  };
+  viewer.animate = function () {};  // meshcat's own loop draws every frame: replaced below
+  function frame(now) {
+    requestAnimationFrame(frame);
+    if (held()) return;
+    while (queue.length) handle(queue.shift());
+    if (now - last < 1000 / FPS) return;
+    last = now;
+    viewer.animator.update();
+    if (viewer.needs_render) viewer.render();
+  }
+  requestAnimationFrame(frame);
+})();
 var socket = new URL("../", location.href);
 socket.protocol = location.protocol === "https:" ? "wss:" : "ws:";
 viewer.connect(socket.href);
@@ -45,6 +76,18 @@ viewer.connect(socket.href);
 </body>
 </html>
 """
+
+
+VIEWER_FPS = 30
+"""Frames per second the live viewer draws at most (it shares the notebook page's thread)."""
+
+INPUT_HOLD_MS = 400
+"""The live viewer waits this long after the person's last input in the notebook."""
+
+
+def viewer_page() -> str:
+    """The HTML of :data:`VIEWER_PATH`."""
+    return _VIEWER_PAGE.replace("__FPS__", str(VIEWER_FPS)).replace("__HOLD__", str(INPUT_HOLD_MS))
 
 
 class MeshcatServer:
@@ -132,7 +175,7 @@ def main(argv=None) -> None:
         def get(self):
             self.set_header("Content-Type", "text/html; charset=utf-8")
             self.set_header("Cache-Control", "no-store")
-            self.write(_VIEWER_PAGE)
+            self.write(viewer_page())
 
     class Bridge(ZMQWebSocketBridge):
         """meshcat's bridge plus :data:`VIEWER_PATH`."""
