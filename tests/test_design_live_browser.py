@@ -1,0 +1,135 @@
+"""The design notebook's live 3D preview reaches the browser through the Jupyter server only.
+
+Real JupyterLab in headless Chromium (tests/jupyter_support.py). The page refuses every
+request and WebSocket to any port of this machine but JupyterLab's — meshcat's own port
+included — as a browser on another machine (JupyterHub, an SSH tunnel to the Jupyter port)
+would fail to reach it. The arm must still be drawn (pixels with and without it), its pose
+in the browser's scene must be the kit's forward kinematics of the slider values, and a
+real drag of a slider must move it there.
+"""
+import json
+import re
+
+import numpy as np
+import pytest
+
+from breathless_kit import design, ur5e
+from breathless_kit.motif import load_motif
+
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
+NOTEBOOK = "notebooks/02_sinusoid_design.ipynb"
+LINK = "wrist_3_link"
+
+# In the viewer frame: the link's pose in the stage frame (meshcat's "stage" node), animation at t = 0.
+POSE_JS = """(link) => {
+  const a = viewer.animator; a.pause(); a.seek(0);
+  const stage = viewer.scene_tree.find(["meshcat", "stage"]).object;
+  const obj = viewer.scene_tree.find(["meshcat", "stage", "robot", link]).object;
+  stage.updateMatrixWorld(true);
+  const inv = stage.matrixWorld.clone().invert();
+  const m = inv.multiply(obj.matrixWorld).elements;  // column-major 4x4
+  viewer.set_dirty();
+  return [m[12], m[13], m[14]];
+}"""
+
+
+def _as_person(lab) -> tuple[str, int]:
+    """The design notebook unchanged, after one cell that clears CI as a person's session has it."""
+    nb = json.loads((lab.root / NOTEBOOK).read_text())
+    nb["cells"].insert(0, {"cell_type": "code", "execution_count": None, "metadata": {}, "outputs": [],
+                           "source": "import os\nos.environ['CI'] = '0'  # a person's session: sliders bound, live 3D"})
+    path = "notebooks/02_as_person.ipynb"
+    (lab.root / path).write_text(json.dumps(nb))
+    panel = next(i for i, c in enumerate(nb["cells"]) if "design_panel(" in "".join(c["source"]))
+    return path, panel
+
+
+def _stage_position(values, motif, link=LINK):
+    """Where ``link`` is at t = 0 in the stage frame: the stand, then the kit's FK (independent of meshcat)."""
+    from breathless_kit.safety.stage import Stage
+
+    q0 = design.update(base=motif, animate=False, **values).q[0]
+    return ur5e.link_frames(q0)[link][:3, 3] + (0.0, 0.0, Stage().stand_height)
+
+
+def _pixels(png: bytes):
+    import io
+
+    import matplotlib.image
+
+    return matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3]
+
+
+def test_live_preview_works_with_meshcats_port_refused_and_follows_a_slider(jupyterlab):
+    refused = []
+    jupyter = re.escape(str(jupyterlab.port))
+    other_port = re.compile(rf"^(http|ws)s?://(127\.0\.0\.1|localhost|\[::1\]):(?!{jupyter}/)\d+/")
+
+    def refuse_direct(page):
+        page.route(other_port, lambda route: (refused.append(route.request.url), route.abort()))
+        page.route_web_socket(other_port, lambda ws: (refused.append(ws.url), ws.close()))
+
+    path, panel = _as_person(jupyterlab)
+    nb = jupyterlab.open(path, before=refuse_direct)
+    try:
+        for i in range(panel + 1):
+            nb.run_cell(i)
+        nb.wait_idle(timeout=120)
+        assert "open the visualizer" not in nb.output_text(panel)  # meshcat's URL line is not shown
+        frame_el = nb.cell(panel).locator("iframe[title='live 3D preview']")
+        src = frame_el.get_attribute("src", timeout=30000)
+        port = int(re.fullmatch(r"/proxy/127\.0\.0\.1:(\d+)/breathless/", src).group(1))
+        # The browser really cannot reach meshcat's own port.
+        reached = nb.page.evaluate("(u) => fetch(u).then(() => 'reached', () => 'refused')",
+                                   f"http://127.0.0.1:{port}/breathless/")
+        assert reached == "refused" and any(f":{port}/" in u for u in refused)
+        frame = frame_el.element_handle().content_frame()
+        frame.wait_for_function("() => window.viewer && viewer.animator.actions.length > 0", timeout=30000)
+        frame.evaluate("() => { viewer.loads = 0; const a = viewer.animator, load = a.load.bind(a);"
+                       " a.load = (x, o) => { viewer.loads++; return load(x, o); }; }")
+
+        motif = load_motif("motifs/stirring.yaml")
+        values = design.values_from_motif(motif)
+        np.testing.assert_allclose(frame.evaluate(POSE_JS, LINK), _stage_position(values, motif), atol=1e-4)
+
+        # The arm is drawn: the same view with the robot hidden differs in a compact patch
+        # (the arm on its stand is about 0.6 % of this wide view).
+        frame_el.scroll_into_view_if_needed()  # before the first shot: all shots frame the same view
+
+        def shot():
+            nb.page.wait_for_timeout(300)
+            return _pixels(frame_el.screenshot())
+
+        with_arm = shot()
+        frame.evaluate("() => { viewer.scene_tree.find(['meshcat', 'stage', 'robot']).object.visible = false;"
+                       " viewer.set_dirty(); }")
+        without = shot()
+        frame.evaluate("() => { viewer.scene_tree.find(['meshcat', 'stage', 'robot']).object.visible = true;"
+                       " viewer.set_dirty(); }")
+        again = shot()
+        arm = np.abs(with_arm - without).max(axis=2) > 0.15
+        noise = (np.abs(with_arm - again).max(axis=2) > 0.15).mean()
+        assert 0.003 < arm.mean() < 0.1 and arm.mean() > 20 * noise + 1e-4, (arm.mean(), noise)
+
+        # A person drags shoulder_pan's offset slider: the browser's arm goes where the kit says.
+        slider = nb.cell(panel).locator(".widget-slider", has_text="offset").first
+        handle = slider.locator(".noUi-handle").first
+        handle.scroll_into_view_if_needed()
+        box = handle.bounding_box()
+        nb.page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+        nb.page.mouse.down()
+        nb.page.mouse.move(box["x"] + box["width"] / 2 + 25, box["y"] + box["height"] / 2, steps=6)
+        nb.page.mouse.up()
+        readout = slider.locator(".widget-readout")
+        new_offset = float(readout.inner_text())
+        assert abs(new_offset - values["shoulder_pan_offset"]) > 0.3  # a real move, not a nudge
+        frame.wait_for_function("() => viewer.loads >= 1", timeout=20000)
+        moved = dict(values, shoulder_pan_offset=new_offset)
+        expected = _stage_position(moved, motif)
+        assert np.linalg.norm(expected - _stage_position(values, motif)) > 0.1
+        np.testing.assert_allclose(frame.evaluate(POSE_JS, LINK), expected, atol=2e-3)  # readout: 3 decimals
+        after = shot()
+        assert (np.abs(after - with_arm).max(axis=2) > 0.15).mean() > 20 * noise + 1e-3
+    finally:
+        nb.close()
