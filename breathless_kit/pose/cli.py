@@ -12,7 +12,7 @@ def register(sub):
     p.add_argument("keypoints", nargs="?", metavar="KEYPOINT_DIR",
                    help="an OpenPose --write_json folder (<name>_<frame:012d>_keypoints.json)")
     p.add_argument("--video", metavar="FILE", help="a video file instead (MediaPipe Pose, offline)")
-    p.add_argument("--fps", type=float, help="frame rate of a keypoint folder (default: its clip.json, else 30); "
+    p.add_argument("--fps", type=float, help="frame rate of a keypoint folder (default: its clip.yaml, else 30); "
                                              "videos carry their own")
     p.add_argument("--threshold", type=float,
                    help="FFT threshold: zero rfft coefficients below it (default 20, as published)")
@@ -57,7 +57,7 @@ def _cmd_fit_pose(args) -> int:
         else:
             fps = 30.0
             print(f"{args.keypoints}: no {CLIP_FILE} recording the frame rate; assuming 30 fps "
-                  f"(give --fps, or write {{\"fps\": N}} to {Path(args.keypoints) / CLIP_FILE})", file=sys.stderr)
+                  f"(give --fps, or write 'fps: N' in {Path(args.keypoints) / CLIP_FILE})", file=sys.stderr)
     result = fit_pose(args.keypoints, video=args.video, fps=fps, threshold=args.threshold,
                       cutoff=args.cutoff, arm=args.arm, name=args.name,
                       progress=not args.json and sys.stderr.isatty())

@@ -1,20 +1,22 @@
-"""A keypoint folder's frame rate, kept beside its frames in ``clip.json``.
+"""A keypoint folder's frame rate, kept beside its frames in ``clip.yaml``.
 
 OpenPose's ``--write_json`` files carry no timing, so a folder of them says nothing of
-its frame rate. ``clip.json`` (``{"fps": 25.0}``) records it: the media generator writes
-one beside the committed example, and ``breathless fit-pose FOLDER`` reads it when
-``--fps`` is not given (the flag still wins). Write one for your own recordings with
-:func:`write_clip_info` or by hand.
+its frame rate. ``clip.yaml`` (``fps: 25.0``) records it: the media generator writes one
+beside the committed example, and ``breathless fit-pose FOLDER`` reads it when ``--fps``
+is not given (the flag still wins). Write one for your own recordings with
+:func:`write_clip_info` or by hand. (Not a ``.json``: tools that read every ``*.json``
+of an OpenPose folder as a frame keep working.)
 """
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
+import yaml
+
 from ..errors import UserError
 
-CLIP_FILE = "clip.json"
+CLIP_FILE = "clip.yaml"
 """The sidecar's name inside a keypoint folder."""
 
 MAX_BYTES = 64 * 1024
@@ -22,17 +24,18 @@ MAX_BYTES = 64 * 1024
 
 
 def write_clip_info(folder, fps: float) -> Path:
-    """Write ``folder/clip.json`` recording ``fps`` frames per second; returns its path."""
+    """Write ``folder/clip.yaml`` recording ``fps`` frames per second; returns its path."""
     fps = float(fps)
     if not (math.isfinite(fps) and fps > 0):
         raise ValueError(f"fps must be a positive number, got {fps}")
     path = Path(folder) / CLIP_FILE
-    path.write_text(json.dumps({"fps": fps}) + "\n", encoding="utf-8")
+    path.write_text(f"# frames per second of the keypoint files beside this one (breathless fit-pose reads it)\n"
+                    f"fps: {fps!r}\n", encoding="utf-8")
     return path
 
 
 def recorded_fps(folder) -> float | None:
-    """The frame rate ``folder/clip.json`` records, or None when the folder has none.
+    """The frame rate ``folder/clip.yaml`` records, or None when the folder has none.
 
     A sidecar that cannot be used is a :class:`~breathless_kit.errors.UserError` naming
     the file, the field and the fix.
@@ -40,13 +43,15 @@ def recorded_fps(folder) -> float | None:
     path = Path(folder) / CLIP_FILE
     if not path.is_file():
         return None
-    fix = f'write {{"fps": FRAMES_PER_SECOND}} to it, or give --fps'
+    fix = "write 'fps: FRAMES_PER_SECOND' in it, or give --fps"
     if path.stat().st_size > MAX_BYTES:
         raise UserError(f"{path}: {path.stat().st_size} bytes is not a clip sidecar; {fix}")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise UserError(f"{path}: not JSON ({e}); {fix}") from None
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, yaml.YAMLError) as e:
+        where = getattr(e, "problem_mark", None)
+        at = f" at line {where.line + 1}" if where is not None else ""
+        raise UserError(f"{path}: not readable YAML{at}; {fix}") from None
     if not isinstance(data, dict) or "fps" not in data:
         raise UserError(f"{path}: no field 'fps'; {fix}")
     fps = data["fps"]

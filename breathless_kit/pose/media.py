@@ -2,7 +2,7 @@
 
 - :func:`make_openpose_clip` — an OpenPose ``--write_json`` folder of a dancer whose arm
   angles are known exactly (sums of sinusoids, optional pixel noise, dropouts, a
-  bystander), its frame rate in ``clip.json`` (:mod:`.clip`), plus the truth.
+  bystander), its frame rate in ``clip.yaml`` (:mod:`.clip`), plus the truth.
 - :func:`make_astronaut_clip` — a short video of a real photo of a person (scikit-image's
   ``astronaut``, shipped inside the wheel) panned, zoomed and turned by a known transform.
 - :func:`regenerate` — rewrites the committed ``media/`` files:

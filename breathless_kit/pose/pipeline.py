@@ -82,7 +82,7 @@ class PoseResult:
 
 def load_keypoints(source=None, *, video=None, fps: float | None = None, progress: bool = True) -> Keypoints:
     """:class:`Keypoints` from an OpenPose folder (``source``, at ``fps``, default: the rate its
-    ``clip.json`` records, else 30) or a ``video``."""
+    ``clip.yaml`` records, else 30) or a ``video``."""
     if isinstance(source, Keypoints):
         return source
     if (source is None) == (video is None):
@@ -96,7 +96,7 @@ def load_keypoints(source=None, *, video=None, fps: float | None = None, progres
     from .clip import recorded_fps
     from .openpose import read_openpose
 
-    if fps is None:  # the folder's clip.json, else OpenPose's usual 30
+    if fps is None:  # the folder's clip.yaml, else OpenPose's usual 30
         fps = recorded_fps(source) or 30.0
     return read_openpose(source, fps=fps)
 
