@@ -69,8 +69,8 @@ def test_teach_keys_section_in_a_show(tmp_path):
 
     h = np.array([np.pi, -1.9, 1.9, -1.6, -np.pi / 2, 0.0])
     dancer = PosingDancer([h + [0.3, 0.2, -0.2, 0, 0, 0], h + [-0.2, -0.1, 0.1, 0.2, 0, 0]], pauses=[0.5, 0.7])
-    r = Runner(show, lambda: connect("sim", seed=2), tmp_path / "state.json", tmp_path / "log.jsonl", auto=True,
-               dancer=dancer, durable=False)
+    r = Runner(show, lambda: connect("sim", seed=2, dancer=dancer), tmp_path / "state.json", tmp_path / "log.jsonl",
+               auto=True, durable=False)
     state = r.run()
     log = read_log(tmp_path / "log.jsonl")
     rec = [e for e in log if e["event"] == "teach_keys_recorded"]
@@ -78,7 +78,7 @@ def test_teach_keys_section_in_a_show(tmp_path):
     saved = load_motif(tmp_path / "state.keys000.yaml")
     np.testing.assert_allclose(saved.motion.keys[1].q, dancer.poses[1], atol=2e-3)
     # the rehearsal's own dancer guides and taps too (random gestures): the cue completes with her keys
-    r2 = Runner(show, lambda: connect("sim", seed=5), tmp_path / "s2.json", tmp_path / "l2.jsonl", auto=True,
-                dancer=SimDancer(5), durable=False)
+    r2 = Runner(show, lambda: connect("sim", seed=5, dancer=SimDancer(5)), tmp_path / "s2.json", tmp_path / "l2.jsonl",
+                auto=True, durable=False)
     assert r2.run().phase == "done"
     assert [e for e in read_log(tmp_path / "l2.jsonl") if e["event"] == "teach_keys_recorded"][0]["keys"] >= 1

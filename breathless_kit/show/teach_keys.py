@@ -27,21 +27,6 @@ def planned_seconds(args: dict) -> float:
     return 2.0 * keys * (args.get("pose_seconds", 6.0) + min(args.get("timeout", 10.0), 3.0))
 
 
-def _moved(player, position: float):
-    """Set the position in the cue (the runner's state, or its show clock where it has one)."""
-    clock = getattr(player, "clock", None)
-    if clock is not None and hasattr(clock, "moved"):
-        clock.moved(position=float(position))
-    else:
-        with player._lock:
-            player.state.position = float(position)
-
-
-def _position(player) -> float:
-    clock = getattr(player, "clock", None)
-    return float(clock.position if clock is not None and hasattr(clock, "moved") else player.state.position)
-
-
 def motif_path(player, plan):
     return player.state_path.with_name(f"{player.state_path.stem}.keys{plan.cue.index:03d}.yaml")
 
@@ -58,7 +43,7 @@ def run(player, plan):
     if not path.exists():
         t0 = r.state().timestamp
         session = teach_keyframes(r, keys=int(a.get("keys", DEFAULT_KEYS)), pose_seconds=a.get("pose_seconds", 6.0),
-                                  tap_timeout=a.get("timeout", 10.0), dancer=getattr(player, "dancer", None))
+                                  tap_timeout=a.get("timeout", 10.0))   # a simulated dancer is the sim's own
         elapsed = r.state().timestamp - t0
         findings, notes = [], []
         if len(session):
@@ -69,7 +54,7 @@ def run(player, plan):
                 save_motif(motif, path)
         player.log.write("teach_keys_recorded", cue=cue.index, keys=len(session), ok=path.exists(),
                          retimed=notes, findings=findings, seconds=round(elapsed, 3))
-        _moved(player, min(float(elapsed), plan.body_duration))
+        player.clock.moved(position=min(float(elapsed), plan.body_duration))
         player._tick()
         player._save()
     if path.exists():
@@ -77,8 +62,8 @@ def run(player, plan):
         t, q = m.sample(player.show.rate)
         r.move_to(q[0])
         player._tick()
-        player._stream(t, q, _position(player))
+        player._stream(t, q, player.clock.position)
     r.move_to(np.asarray(plan.q_start, dtype=float))
     player._tick()
-    _moved(player, plan.body_duration)
+    player.clock.moved(position=plan.body_duration)
     player._save()
