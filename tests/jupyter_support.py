@@ -204,8 +204,10 @@ class NotebookPage:
                        "? p.sessionContext.session.kernel.status : null")
 
     def _wait_kernel(self, timeout: float):
-        self.page.wait_for_function(f"() => {{ const p = {_PANEL}; return p && p.sessionContext.session "
-                                    "&& p.sessionContext.session.kernel "
+        # the document loaded and its cells rendered, the session ready, the kernel idle
+        self.page.wait_for_function(f"() => {{ const p = {_PANEL}; return p && p.context.isReady "
+                                    "&& p.content.widgets.length > 0 && p.sessionContext.isReady "
+                                    "&& p.sessionContext.session && p.sessionContext.session.kernel "
                                     "&& p.sessionContext.session.kernel.status === 'idle'; }",
                                     timeout=timeout * 1000)
 

@@ -90,7 +90,7 @@ def test_the_show_outlives_its_driver_killed_at_random_instants(tmp_path):
     seed = int.from_bytes(os.urandom(4), "little")
     rng = np.random.default_rng(seed)
     show = _show(tmp_path / "sheet", max(8, 2 * kills))     # long enough for every kill and its recovery
-    with start_emulator("127.0.0.62") as emu:
+    with start_emulator("127.0.0.93") as emu:
         r = Runner(show, lambda: connect(f"ur:{emu.host}"), tmp_path / "s.json", tmp_path / "l.jsonl", auto=True,
                    durable=False)
         done, errors, killed = threading.Event(), [], []
