@@ -210,3 +210,90 @@ def test_keyframe_and_path_motifs_in_a_cue_sheet_compile_and_lint_clean(tmp_path
     assert report.ok, report.lines()
     body = show.plans[0].body(np.array([0.0]))[0]
     np.testing.assert_allclose(body, show.plans[0].cue.material.loaded.centre(), atol=1e-9)
+
+
+# --- layers over keys: the lint's hint names the larger contribution (and both when both matter)
+
+WAVE = """
+name: reach_and_wave
+tempo: 60
+poses: {reach: {shoulder_lift: -1.2, elbow: 1.0}}
+keyframes:
+  - {t: 0, joints: {elbow: 1.9}}
+  - {beat: 4, pose: reach, hold: 1.0}
+  - {beat: 8, tcp: {xyz: [0.2, 0.45, 0.6], rpy: [180deg, 0, 90deg]}, ease: through}
+  - {beat: 12, joints: {elbow: 1.4}, ease: smooth}
+loop: true
+duration: 18
+layers: {wrist_3: {terms: [{amp: 0.3, beats: 1}]}}
+"""
+
+
+def _amp_fit(hint):
+    return float(hint.split("amp ≤ ")[1].split(" ")[0])
+
+
+def test_a_layer_that_is_too_fast_is_named_not_the_keys_and_its_advice_works():
+    from breathless_kit.safety.views import edit
+
+    m = motif(WAVE)
+    found = [f for f in lint_motif(m).findings if f.joint == "wrist_3"]
+    assert found and all(f.hint.startswith("layers.wrist_3.terms[0]") for f in found)   # largest first
+    assert not any(f.hint.startswith("keyframes[") for f in found)
+    # Before t=4 s wrist_3's keys hold still (keys 0 and 1 leave it alone): only the layer,
+    # 0.3 rad at 1 Hz, moves it — its acceleration peaks at 0.3·(2π)² rad/s².
+    early = [f for f in found if f.t_end < 4.0]
+    assert early and all("keyframes[" not in f.hint for f in early)
+    assert all(abs(f.value - 0.3 * (2 * math.pi) ** 2) < 0.02 * f.value for f in early if f.kind == "acceleration")
+    # The amp the hint gives: against the triangle bound from the keys alone, sampled densely
+    # (finite differences of the keyframe-only motion, a second way to get its peaks).
+    amp = _amp_fit(found[0].hint)
+    assert {_amp_fit(f.hint) for f in found} == {amp}
+    bare = motif(WAVE, layers={})
+    t = np.linspace(0, 18, 360001)
+    d = bare.positions(t)[:, 5]
+    prof = get_profile("stage")
+    bound = math.inf
+    for n, lim in enumerate((prof.velocity[5], prof.acceleration[5], prof.jerk[5]), start=1):
+        d = np.gradient(d, t)
+        bound = min(bound, (lim - np.abs(d[50:-50]).max()) / (2 * math.pi) ** n)
+    assert 0.98 * bound <= amp <= bound + 1e-3
+    assert lint_motif(edit(m, {"layers.wrist_3.terms[0].amp": amp})).findings == []
+
+
+KEY_AND_LAYER = """
+name: both
+keyframes:
+  - {t: 0, joints: {elbow: 1.0}}
+  - {t: 2.5, joints: {elbow: 2.0}}
+duration: 5
+layers: {elbow: {terms: [{amp: 0.2, freq: 0.5}]}}
+"""
+
+
+def test_when_keys_and_layer_both_matter_the_hint_names_both_and_either_fix_works():
+    from breathless_kit.safety.views import edit
+
+    m = motif(KEY_AND_LAYER)
+    # On their own: the key's quintic peaks at 1.875·1.0/2.5 = 0.75 rad/s, the layer at
+    # 0.2·π = 0.63 rad/s — each within the elbow's 1.2 rad/s, their sum is not.
+    found = lint_motif(m).findings
+    assert found and {f.kind for f in found} == {"velocity"}
+    for f in found:
+        assert f.hint.startswith("keyframes[1] and layers.elbow.terms[0]: ")      # the keys give more
+        shares = [float(x.split(" from the ")[0]) for x in f.hint.split("(")[1].split(")")[0].split(", ")]
+        assert shares[0] <= 0.75 + 1e-6 and shares[1] <= 0.2 * math.pi + 1e-6
+        assert abs(sum(shares) - f.value) < 0.02 * f.value
+    hint = found[0].hint
+    assert lint_motif(edit(m, {"layers.elbow.terms[0].amp": _amp_fit(hint)})).findings == []
+    more = float(hint.split("give keyframes[1] ")[1].split(" s more")[0])
+    later = KEY_AND_LAYER.replace("{t: 2.5,", f"{{t: {2.5 + more:.2f},").replace("duration: 5", "duration: 8")
+    assert lint_motif(motif(later)).findings == []
+
+
+def test_a_key_too_soon_under_a_gentle_layer_still_names_the_key():
+    text = BASE.replace("{t: 3, pose: reach, hold: 1}", "{t: 3, pose: reach, hold: 1}\n  - {t: 4.4, joints: {elbow: 2.3}}") \
+               .replace("{t: 6,", "{t: 7,")
+    m = motif(text, layers={"elbow": {"terms": [{"amp": 0.02, "freq": 0.2}]}})
+    hints = [f.hint for f in lint_motif(m).findings if f.joint == "elbow"]
+    assert hints and all(h.startswith("keyframes[2]: elbow needs") for h in hints)

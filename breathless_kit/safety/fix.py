@@ -101,7 +101,8 @@ def fix_motif(motif, profile="stage", tolerance: float = 0.001, **lint_kw) -> Mo
             rep = lint_motif(fixed, profile, **lint_kw)
             if rep.ok and 1.0 - a < hi - 1.0:
                 amp = motif.joints[joint].terms[i].amp
-                change = (f"amplitude of joints.{joint}.terms[{i}] × {a:.4f} ({amp:.4g} → {amp * a:.4g} rad), "
+                part = "layers" if getattr(motif, "motion", None) is not None else "joints"
+                change = (f"amplitude of {part}.{joint}.terms[{i}] × {a:.4f} ({amp:.4g} → {amp * a:.4g} rad), "
                           f"a smaller change than slowing the whole motif ×{hi:.3f}")
                 return MotifFix(fixed, 1.0, change, rep, amplitude=a, term=(joint, i))
     k = round(hi + 5e-4, 3)

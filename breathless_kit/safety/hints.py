@@ -5,6 +5,8 @@ for a motif, ``breathless play … --fit`` for a trajectory file, ``breathless c
 recording (each slows down only where needed; :mod:`.retime`, :mod:`.fix`)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..ur5e import JOINT_NAMES
@@ -111,9 +113,101 @@ def _moving_joints(motif, joints) -> list[str]:
     return moving or list(joints)
 
 
+def _term_bound(term, order: int) -> float:
+    """max over t ≥ 0 of |d^order/dt^order| of a term: amp·|s|^order (s = −decay + 2πi·freq)."""
+    return abs(term.amp) * abs(complex(-term.decay, 2 * math.pi * term.freq)) ** order
+
+
+def layer_amp_fit(motif, joint: str, k: int, profile) -> float | None:
+    """The largest amp of ``layers.<joint>.terms[k]`` for which the joint keeps every speed limit
+    of ``profile`` whatever the phases: amp·|s|ⁿ + (the keys' peak) + (the other layers'
+    bounds) ≤ limitₙ for n = 1, 2, 3 (the triangle inequality, so it is sufficient). None
+    when no amp fits (the keys alone, or the other layers, take the whole limit)."""
+    i = JOINT_NAMES.index(joint)
+    terms = motif.joints[joint].terms
+    keys = motif.motion.peak_bounds()[:, i]
+    fit = abs(terms[k].amp)
+    for n, lim in enumerate((profile.velocity, profile.acceleration, profile.jerk), start=1):
+        rest = keys[n - 1] + sum(_term_bound(t, n) for m, t in enumerate(terms) if m != k)
+        room = float(np.asarray(lim).reshape(-1)[i if np.size(lim) > 1 else 0]) - rest
+        unit = _term_bound(terms[k], n) / max(abs(terms[k].amp), 1e-300)
+        if room <= 0:
+            return None
+        fit = min(fit, room / unit)
+    return float(np.floor(fit * 1000) / 1000)
+
+
+def contributions(motif, f, order: int):
+    """At the finding's peak (the time in its span where the closed-form |d^order q_joint| is
+    largest): ``(t_peak, keys, layers, per_term)`` — the key segment's derivative, the layers'
+    sum and each layer term's, in the finding's unit."""
+    i = JOINT_NAMES.index(f.joint)
+    t = np.linspace(f.t_start - 2e-3, f.t_end + 2e-3, 257)
+    keys = motif.motion.derivative(t, order)[:, i]
+    per = np.array([term.derivative(t, order) for term in motif.joints[f.joint].terms])
+    p = int(np.argmax(np.abs(keys + per.sum(axis=0))))
+    return float(t[p]), float(keys[p]), float(per[:, p].sum()), per[:, p]
+
+
+def _key_seconds(motion, f, order: int, t_peak: float, layer_bound: float) -> float | None:
+    """Seconds more the key segment at the finding's peak needs so that its own peak plus the
+    layers' bound keeps the finding's limit (a quintic's n-th derivative scales as 1/Tⁿ);
+    None for a path, or when the layers alone take the whole limit."""
+    from ..keyframes import Piecewise
+
+    curve, room = getattr(motion, "curve", None), f.limit - layer_bound
+    if curve is None or room <= 0:
+        return None
+    b = curve.breaks
+    k = int(np.clip(np.searchsorted(b, t_peak, side="right") - 1, 0, b.size - 2))
+    peak = Piecewise(b[k:k + 2], curve.coef[k:k + 1]).peaks(256)[order - 1][JOINT_NAMES.index(f.joint)]
+    return max(float(b[k + 1] - b[k]) * ((peak / room) ** (1.0 / order) - 1.0) * 1.02, 0.05)
+
+
+def _layered_hint(f, profile, motif, motion) -> str | None:
+    """The hint of a joint speed finding on a keyframe / path motif with ``layers:`` on that
+    joint: it names the larger contribution (the keys' segment or the layer term) and both
+    when both matter (either removed alone brings it within the limit, or either alone is
+    over it). None when the keys alone are to blame (the motion's own hint names the key)."""
+    order = _ORDER[f.kind]
+    t_peak, key_c, layer_c, per = contributions(motif, f, order)
+    total, lim = abs(key_c + layer_c), f.limit
+    key_matters = abs(key_c) > lim or abs(layer_c) <= lim < total
+    layer_matters = abs(layer_c) > lim or abs(key_c) <= lim < total
+    if not layer_matters or (key_matters and abs(key_c) >= abs(layer_c) and abs(layer_c) < 1e-9):
+        return None
+    k = int(np.argmax(np.abs(per) * np.sign(per) * np.sign(layer_c))) if per.size > 1 else 0
+    layer = f"layers.{f.joint}.terms[{k}]"
+    unit = UNITS[f.kind]
+    fit = layer_amp_fit(motif, f.joint, k, profile) if hasattr(profile, "jerk") else None
+    lower = f"lower amp or freq of {layer}" + (f" (amp ≤ {fit:g} fits the whole motif)" if fit else "")
+    what = f"{f.joint} reaches {f.value:.2f} {unit} {_span(f)}, limit {f.limit:.2f}"
+    tail = "; `breathless lint --fix` finds the smallest change"
+    if not key_matters:
+        keys = f" (the keys add {abs(key_c):.2f})" if abs(key_c) >= 0.005 else ""
+        return f"{layer}: {what}, {abs(layer_c):.2f} of it from this layer{keys}: {lower}{tail}"
+    seg = getattr(motion, "keys", None)
+    who = motion.keys[motion.segment_at(t_peak)].label if seg else getattr(motion, "name", "path")
+    more = _key_seconds(motion, f, order, t_peak, sum(_term_bound(t, order) for t in motif.joints[f.joint].terms))
+    slower = (f"give {who} {more:.1f} s more" if more is not None else f"give {who} more time") if seg \
+        else f"make {who}'s period longer"
+    parts = [(abs(layer_c), layer, "layer", lower), (abs(key_c), who, "keys", slower)]
+    parts.sort(key=lambda x: -x[0])
+    names = " and ".join(p[1] for p in parts)
+    shares = ", ".join(f"{v:.2f} from the {kind}" for v, _, kind, _ in parts)
+    both = abs(key_c) > lim and abs(layer_c) > lim
+    fixes = (" and " if both else " or ").join(p[3] for p in parts)
+    return f"{names}: {what} ({shares}): {fixes}{tail}"
+
+
 def hint_for(f, profile, stage, motif=None, recording=False, detail=None) -> str:
     """A one-line message: what, how much against which limit, when, and what to change."""
     motion = getattr(motif, "motion", None)  # keyframes / paths name their keys and path
+    if (motion is not None and f.kind in ("velocity", "acceleration", "jerk") and f.joint
+            and motif.joints[f.joint].terms):
+        layered = _layered_hint(f, profile, motif, motion)
+        if layered:
+            return layered
     if motion is not None and motion.hint(f, profile):
         return motion.hint(f, profile)
     unit = UNITS[f.kind]

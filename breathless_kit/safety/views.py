@@ -94,12 +94,13 @@ def with_term(motif, joint: str, index: int, amp: float | None = None, freq: flo
     return motif.with_joint(joint, JointMotion(m.offset, tuple(terms)))
 
 
-_FIELD = re.compile(r"^joints\.(\w+)\.(?:terms\[(\d+)\]\.(amp|freq)|(offset))$")
+_FIELD = re.compile(r"^(?:joints|layers)\.(\w+)\.(?:terms\[(\d+)\]\.(amp|freq)|(offset))$")
 
 
 def edit(motif, changes: dict):
     """Apply edits written the way hints name them: ``{"joints.elbow.terms[0].amp": 0.1,
-    "joints.wrist_1.terms[0].freq": 0.5, "joints.elbow.offset": 2.0}``."""
+    "joints.wrist_1.terms[0].freq": 0.5, "joints.elbow.offset": 2.0}``; a keyframe / path motif's
+    terms are its layers: ``{"layers.wrist_3.terms[0].amp": 0.15}``."""
     for key, value in changes.items():
         m = _FIELD.match(key)
         if not m or m.group(1) not in JOINT_NAMES:
