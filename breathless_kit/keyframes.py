@@ -46,7 +46,10 @@ Semantics, exactly:
 
 A key the profile cannot reach in time is a lint finding naming the key (the lint's hint
 comes from :meth:`KeyframeMotion.hint`): ``keyframes[3]: elbow needs 1.6 rad/s to arrive
-by t=4.0; give it 1.3 s more or ease: through``.
+by t=4.0; give it 1.3 s more or ease: through``. Where ``layers:`` move the joint too, the
+hint compares the key segment's derivative with the layers' at the finding's peak and names
+the larger (``layers.wrist_3.terms[0]: … lower amp or freq …``), or both when both matter
+(:func:`breathless_kit.safety.hints.hint_for`).
 """
 from __future__ import annotations
 

@@ -174,24 +174,25 @@ def _layered_hint(f, profile, motif, motion) -> str | None:
     total, lim = abs(key_c + layer_c), f.limit
     key_matters = abs(key_c) > lim or abs(layer_c) <= lim < total
     layer_matters = abs(layer_c) > lim or abs(key_c) <= lim < total
-    if not layer_matters or (key_matters and abs(key_c) >= abs(layer_c) and abs(layer_c) < 1e-9):
+    if not layer_matters:
         return None
-    k = int(np.argmax(np.abs(per) * np.sign(per) * np.sign(layer_c))) if per.size > 1 else 0
+    k = int(np.argmax(per * np.sign(key_c + layer_c)))  # the term pushing hardest the way it goes
     layer = f"layers.{f.joint}.terms[{k}]"
     unit = UNITS[f.kind]
     fit = layer_amp_fit(motif, f.joint, k, profile) if hasattr(profile, "jerk") else None
     lower = f"lower amp or freq of {layer}" + (f" (amp ≤ {fit:g} fits the whole motif)" if fit else "")
     what = f"{f.joint} reaches {f.value:.2f} {unit} {_span(f)}, limit {f.limit:.2f}"
     tail = "; `breathless lint --fix` finds the smallest change"
-    if not key_matters:
-        keys = f" (the keys add {abs(key_c):.2f})" if abs(key_c) >= 0.005 else ""
-        return f"{layer}: {what}, {abs(layer_c):.2f} of it from this layer{keys}: {lower}{tail}"
     seg = getattr(motion, "keys", None)
+    base = "keys" if seg else "path"
+    if not key_matters:
+        keys = f" (the {base} add{'' if seg else 's'} {abs(key_c):.2f})" if abs(key_c) >= 0.005 else ""
+        return f"{layer}: {what}, {abs(layer_c):.2f} of it from this layer{keys}: {lower}{tail}"
     who = motion.keys[motion.segment_at(t_peak)].label if seg else getattr(motion, "name", "path")
     more = _key_seconds(motion, f, order, t_peak, sum(_term_bound(t, order) for t in motif.joints[f.joint].terms))
     slower = (f"give {who} {more:.1f} s more" if more is not None else f"give {who} more time") if seg \
-        else f"make {who}'s period longer"
-    parts = [(abs(layer_c), layer, "layer", lower), (abs(key_c), who, "keys", slower)]
+        else f"make the period of {who} longer"
+    parts = [(abs(layer_c), layer, "layer", lower), (abs(key_c), who, base, slower)]
     parts.sort(key=lambda x: -x[0])
     names = " and ".join(p[1] for p in parts)
     shares = ", ".join(f"{v:.2f} from the {kind}" for v, _, kind, _ in parts)
