@@ -30,7 +30,10 @@ the fault's jerk-limited stop ramp, then re-raises it. ``stop`` is an event-like
 ``on_sample(i, t_i, q_i)`` is called for every sample sent. After ``wait_for_tap``,
 ``robot.tap_trace`` holds the forces it watched: (t (M,) s, f (M, 3) N).
 
-    robot.request_stop()                from any thread: the stream now playing ramps to rest at once
+    robot.request_stop()                from any thread: the stream now playing ramps to rest at once;
+                                        a teach, force-mode or tap section ends within a period or so
+                                        (teach returns the recording so far, force mode ends with the
+                                        arm at rest, wait_for_tap returns None)
 
 ``connect("ur:HOST")`` (and the real-time sim) runs the backend in a supervised driver
 process (:mod:`breathless_kit.robot.driver`): the same interface; a dead driver raises
@@ -367,6 +370,15 @@ class Robot:
         """``stop`` (None, an event or a callable) joined with :meth:`request_stop`."""
         asked = self._stop_asked
         return lambda: asked.is_set() or stop_requested(stop)
+
+    def _section_stopped(self, what: str) -> bool:
+        """In a teach, force-mode or tap section: True (and noted) when :meth:`request_stop` asked to end
+        it; the section then ends as it would at its time (teach/force mode off, the arm at rest)."""
+        if not self._stop_asked.is_set():
+            return False
+        self._ramp_started()
+        self.note(f"{what}: ended early (stop requested)")
+        return True
 
     def _ramp_started(self):
         """The first sample of a stop ramp went out: the latency of the request that caused it."""

@@ -24,7 +24,10 @@ Supervision: every wait on the driver watches its end of the channel (closed by 
 when the process dies) and the process itself, so a dead
 driver (SIGABRT, SIGSEGV, SIGKILL) is seen at once (within :data:`WATCH_S`) and raises
 :class:`~breathless_kit.robot.base.DriverCrash` (``robot.last_crash`` says how it died and
-when it was seen). ``recover()`` then starts a new driver process — a new ur_rtde client
+when it was seen). A driver that dies while nothing is asked of it (the arm idle, the show
+waiting for GO) is seen by a watcher thread sleeping on the process (a pidfd): it notes the
+death in ``robot.log`` and, no call being in progress, starts a new driver and recovers at
+once, so the next call finds a live one. ``recover()`` starts a new driver process — a new ur_rtde client
 that connects, uploads the control script and recovers the controller through the
 dashboard as after any fault (the sim: a new simulated controller where the arm was) —
 and the caller resumes through a safe transition from the measured pose, as after any
@@ -44,6 +47,7 @@ import subprocess
 import sys
 import threading
 import time
+import weakref
 from multiprocessing.connection import Connection, wait
 
 import numpy as np
@@ -94,6 +98,8 @@ class DriverRobot(Robot):
         self._proc = self._conn = None
         self._stop_asked = _SharedStop(self._shm)
         self._fired: set = set()
+        self._closing = False
+        self._raised_for = None     # the pid of the dead driver whose DriverCrash went to a caller
         self.last_crash: dict | None = None
         self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
         self.restarts = 0
@@ -117,12 +123,38 @@ class DriverRobot(Robot):
         self.name, self._methods, self.dt = hello["name"], set(hello["methods"]), hello["dt"]
         self._block = hello["block"]
         self.note(f"driver process {proc.pid} started ({self.name})")
+        threading.Thread(target=_watch, args=(weakref.ref(self), proc), name=f"driver-watch-{proc.pid}",
+                         daemon=True).start()
+
+    def _driver_died(self, proc, seen: float):
+        """``proc`` ended (the watcher saw it, or a call found it dead before asking anything). Unless
+        a request in flight already raised DriverCrash for it (its caller recovers, as before), the
+        death is noted and a new driver is started and the controller recovered (as :meth:`recover`
+        does), so the next call finds a live driver."""
+        with self._lock:                         # a call in progress sees the death within WATCH_S
+            if proc is not self._proc or self._closing or self._raised_for == proc.pid:
+                return                           # replaced, closed, or its caller recovers
+            self._crashed(seen, raised=False)
+            self.note("driver watcher: no call in progress; starting a new driver and recovering")
+            try:
+                self.recover()
+            except Exception as e:  # noqa: BLE001 - the next call raises DriverCrash and the caller recovers
+                self.note(f"driver watcher: recovery failed ({str(e).splitlines()[0]})")
+
+    def _live(self):
+        """Before a request: a driver found dead (idle until now) is replaced first; DriverCrash when
+        a request in flight saw it die (the caller recovers) or no new one starts."""
+        if self._dead():
+            self._driver_died(self._proc, time.perf_counter())
+            if self._dead():
+                raise self._crashed(time.perf_counter())
 
     def _dead(self) -> bool:
         return self._proc is None or self._proc.poll() is not None
 
-    def _crashed(self, when: float) -> DriverCrash:
-        """The driver is gone: a DriverCrash saying how (and the injected fault behind it, if any)."""
+    def _crashed(self, when: float, raised: bool = True) -> DriverCrash:
+        """The driver is gone: a DriverCrash saying how (and the injected fault behind it, if any);
+        ``raised``: it goes to a caller (who recovers), not to the watcher."""
         try:
             code = self._proc.wait(1.0)
         except subprocess.TimeoutExpired:    # its end of the channel closed, the process lingers: end it
@@ -131,6 +163,8 @@ class DriverRobot(Robot):
         how = (signal.Signals(-code).name if code is not None and code < 0 else f"exit status {code}")
         crash_id = int(self._shm[_CRASH])
         self.last_crash = {"pid": self._proc.pid, "how": how, "seen_s": time.perf_counter() - when}
+        if raised:
+            self._raised_for = self._proc.pid
         e = DriverCrash(f"{self.name}: the driver process died ({how}); robot.recover() starts a new one")
         if crash_id >= 0:
             e.injected, e.fault_id = True, crash_id
@@ -203,8 +237,7 @@ class DriverRobot(Robot):
 
     def _call(self, name, *args, **kwargs):
         with self._lock:
-            if self._dead():
-                raise self._crashed(time.perf_counter())
+            self._live()
             self._send("call", name, args, kwargs)
             out = self._await()
             if isinstance(out, dict) and "__result__" in out:
@@ -221,8 +254,7 @@ class DriverRobot(Robot):
 
     # -- state, from shared memory ----------------------------------------------------------------
     def state(self) -> RobotState:
-        if self._dead():
-            raise self._crashed(time.perf_counter())
+        self._live()
         s = self._shm
         for _ in range(100):
             seq = s[_SEQ]
@@ -246,8 +278,7 @@ class DriverRobot(Robot):
         from .base import stop_requested
 
         with self._lock:
-            if self._dead():
-                raise self._crashed(time.perf_counter())
+            self._live()
             self._stop_asked.clear()
             n = len(q)
             ahead = int(AHEAD_S / DT) + 2 * self._block
@@ -364,6 +395,7 @@ class DriverRobot(Robot):
         with self._lock:
             if self._proc is None:
                 return
+            self._closing = True
             if not self._dead():
                 try:
                     self._send("close")
@@ -380,9 +412,34 @@ class DriverRobot(Robot):
             os.close(self._shm_fd)
 
     def __del__(self):
+        self._closing = True
         proc = self.__dict__.get("_proc")
         if proc is not None and proc.poll() is None:
             proc.kill()
+
+
+def _watch(robot_ref, proc):
+    """A driver process's watcher (a daemon thread): sleeps until ``proc`` ends — on a pidfd, no
+    polling — then tells its robot (held weakly: an unclosed robot is still collected, killing its
+    driver). The robot decides whether the end was expected (:meth:`DriverRobot._driver_died`)."""
+    import select
+
+    try:
+        fd = os.pidfd_open(proc.pid)
+    except (AttributeError, OSError):      # no pidfd (an old kernel): wait on the process itself
+        fd = None
+    try:
+        if fd is not None:
+            select.select([fd], [], [])
+        else:
+            proc.wait()
+    finally:
+        if fd is not None:
+            os.close(fd)
+    seen = time.perf_counter()
+    robot = robot_ref()
+    if robot is not None:
+        robot._driver_died(proc, seen)
 
 
 # --- the child side ------------------------------------------------------------------------------

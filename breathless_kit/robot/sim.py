@@ -412,8 +412,11 @@ class SimRobot(Robot):
         t0 = self.time
         recorded = [np.array([self.q])]
         block = REALTIME_BLOCK if self.realtime else BLOCK
+        self._stop_asked.clear()
         try:
             for i in range(0, n, block):
+                if self._section_stopped("teach"):
+                    break
                 _, qa = self._advance(arm[i:i + block], track=False)
                 recorded.append(qa)
         finally:
@@ -432,7 +435,11 @@ class SimRobot(Robot):
         steps = np.array_split(np.arange(n), len(dampings))
         q, v = self.q.copy(), np.zeros(6)
         out = [q.copy()]
+        self._stop_asked.clear()
+        stopped = False
         for damping, idx in zip(dampings, steps):
+            if stopped:
+                break
             self.damping_log.append((self.time, float(damping)))
             self.note(f"force mode damping {damping:g}")
             if not idx.size:
@@ -445,8 +452,11 @@ class SimRobot(Robot):
                 v = keep * v + DT * COMPLIANCE @ f[k]
                 q = q + DT * v
                 arm[k] = q
-            for i in range(0, idx.size, BLOCK):
-                _, qa = self._advance(arm[i:i + BLOCK], track=False)
+            for i in range(0, idx.size, self.stream_block):
+                if self._section_stopped("force mode"):
+                    stopped = True
+                    break
+                _, qa = self._advance(arm[i:i + self.stream_block], track=False)
                 out.append(qa)
         self._settle()
         self.note("force mode stop")
@@ -475,8 +485,11 @@ class SimRobot(Robot):
         block = REALTIME_BLOCK if self.realtime else 25
         trace_t, trace_f = [], []
         self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
+        self._stop_asked.clear()
         try:
             while self.time - t0 < limit:
+                if self._section_stopped("wait_for_tap"):
+                    return None
                 self._advance(np.tile(self.cmd, (block, 1)))
                 times = self.time - DT * np.arange(block - 1, -1, -1)
                 forces = self.forces(times)

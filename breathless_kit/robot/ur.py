@@ -9,6 +9,8 @@
   stamped with the controller timestamp, polled every 0.4 ms so stale repeats are dropped
   and no sample is missed;
 - force mode: ``forceModeSetDamping`` then ``forceMode`` every cycle, ``forceModeStop``;
+- teach, force mode and the tap wait end early on :meth:`~Robot.request_stop` (checked every
+  0.4 ms poll): ``endTeachMode`` / ``forceModeStop`` go out at once, the tap wait returns None;
 - watchdog (``watchdog=F`` Hz, set by the driver process): ``setWatchdog(F)`` after every
   script upload, and every period an input update (each command, ``kickWatchdog`` while
   idle or recording), so the controller stops the program when this process falls silent;
@@ -53,6 +55,7 @@ class URRobot(URRecovery, Robot):
         self.c = self.r = self.dash = None
         self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
         self._offset = None
+        self.section_stopped = False      # the last force section ended early (request_stop)
         self._open()
 
     # -- connection ---------------------------------------------------------------------
@@ -311,19 +314,23 @@ class URRobot(URRecovery, Robot):
         self.note("stopped (servoStop)")
 
     # -- compliant sections -------------------------------------------------------------
-    def _record(self, seconds: float, each=None, until=None):
+    def _record(self, seconds: float, each=None, until=None, what="recording"):
         """Read every fresh controller sample for ``seconds``: (times (M,) s, q (M, 6) rad, f (M, 6)).
 
         Polls the receive interface about every 0.4 ms (faster than the 2 ms the controller
         sends at) so no sample is missed, and keeps each controller timestamp once, with the
         joints and force of that same package (the timestamp is read again after them).
-        ``each(stamp)`` runs once per fresh sample; ``until(stamp, force)`` True ends early.
+        ``each(stamp)`` runs once per fresh sample; ``until(stamp, force)`` True ends early, and so
+        does :meth:`request_stop`.
         """
         r = self.r
         ts, qs, fs = [], [], []
         end = time.perf_counter() + seconds
         last = None
         while time.perf_counter() < end:
+            if self._section_stopped(what):
+                self.section_stopped = True
+                break
             stamp = self._fresh()
             if stamp != last:
                 q, f = r.getActualQ(), r.getActualTCPForce()
@@ -348,10 +355,11 @@ class URRobot(URRecovery, Robot):
     def teach(self, seconds: float):
         """Teach mode for ``seconds``: (t (M,) s from 0, controller-stamped; q (M, 6) rad)."""
         self._check()
+        self._stop_asked.clear()
         self._call("teachMode", self.c.teachMode)
         self.note(f"teach mode for {seconds:g} s")
         try:
-            ts, q, _ = self._record(seconds)
+            ts, q, _ = self._record(seconds, what="teach")
         finally:
             self._call("endTeachMode", self.c.endTeachMode)
             self._forget_motion()
@@ -366,14 +374,18 @@ class URRobot(URRecovery, Robot):
         parts = []
         self._call("zeroFtSensor", c.zeroFtSensor)  # force mode acts on what the sensor reads
         self.note("zero force sensor")
+        self._stop_asked.clear()
+        self.section_stopped = False
         for damping in dampings:
+            if self.section_stopped:
+                break
             self._call("forceModeSetDamping", c.forceModeSetDamping, float(damping))
             self.note(f"force mode damping {damping:g}")
 
             def each(_stamp):
                 c.forceMode(frame, FORCE_SELECTION, [0.0] * 6, 2, FORCE_LIMITS)
 
-            parts.append(self._record(seconds / len(dampings), each)[:2])
+            parts.append(self._record(seconds / len(dampings), each, what="force mode")[:2])
         self._call("forceModeStop", c.forceModeStop)
         self._forget_motion()
         self.note("force mode stop")
@@ -397,6 +409,7 @@ class URRobot(URRecovery, Robot):
         self._check()
         self._call("zeroFtSensor", self.c.zeroFtSensor)
         self.note("zero force sensor")
+        self._stop_asked.clear()
         time.sleep(0.005)              # let the zeroed readings arrive
         det = TapDetector(window, threshold)
         fired = []
@@ -407,7 +420,7 @@ class URRobot(URRecovery, Robot):
                 return True
             return False
 
-        ts, _, fs = self._record(1e9 if timeout is None else float(timeout), until=until)
+        ts, _, fs = self._record(1e9 if timeout is None else float(timeout), until=until, what="wait_for_tap")
         self.tap_trace = (ts, fs[:, :3])
         if not fired:
             return None

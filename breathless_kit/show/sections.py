@@ -174,17 +174,33 @@ class CuePlayer:
         self._save()
 
     def _interactive(self, plan):
+        """A force-mode or tap section for what is left of the cue. An operator command ends it early
+        (the robot honours ``request_stop``): the position keeps the part done, and the command is
+        applied as after a stream (HOLD: held at rest, GO resumes the section for the time left)."""
         cue, r = plan.cue, self.robot
-        seconds = plan.body_duration
+        position = self.clock.position
+        seconds = max(0.0, plan.body_duration - position)
+        if self.interrupt.is_set():        # a command before the section started
+            self._after_stop()
         if cue.kind == "force_hold":
-            r.force_hold(seconds, damping=cue.material.args.get("damping", 0.2))
+            t, _ = r.force_hold(seconds, damping=cue.material.args.get("damping", 0.2))
+            done = float(t[-1]) if len(t) else 0.0
         elif cue.kind == "tug_of_war":
-            r.tug_of_war(seconds)
+            t, _ = r.tug_of_war(seconds)
+            done = float(t[-1]) if len(t) else 0.0
         else:
             ev = r.wait_for_tap(threshold=cue.material.args.get("threshold", 20.0), timeout=seconds)
+            trace = getattr(r, "tap_trace", (np.zeros(0),))[0]
+            done = float(trace[-1] - trace[0]) if len(trace) > 1 else 0.0
+            cut = ev is None and self.interrupt.is_set()
             self.log.write("tap", cue=cue.index, tapped=ev is not None,
                            waited_s=None if ev is None else round(ev.waited_s, 3),
-                           force_n=None if ev is None else round(ev.force, 2))
+                           force_n=None if ev is None else round(ev.force, 2), **({"stopped": True} if cut else {}))
+        if self.interrupt.is_set() and (cue.kind != "wait_for_tap" or ev is None):   # cut short by a command
+            self.clock.moved(position=min(plan.body_duration, position + done))
+            self._tick()
+            self._save()
+            self._after_stop()
         self.clock.moved(position=plan.body_duration)
         self._tick()
         self._save()
@@ -214,35 +230,42 @@ class CuePlayer:
         return min(k0, len(t) - 1)
 
     def _teach(self, plan):
+        from ..errors import TrajectoryError
         from ..safety import clean, lint
         from ..safety.retime import RetimeRefused
 
         cue, r = plan.cue, self.robot
         seconds = cue.material.args.get("seconds", 10.0)
         if self._recording(plan) is None:
-            t, q = r.teach(seconds)
+            if self.interrupt.is_set():    # a command before teach mode started
+                self._after_stop()
+            t, q = r.teach(seconds)        # an operator command ends it early: the recording so far is kept
             from ..robot.teach import save_recording_safely   # the dancer's raw recording is never lost
 
             save_recording_safely(self._rec_path(plan).with_suffix(".raw.txt"), t, q, beside=self.state_path)
             source = f"teach cue {cue.index + 1}"
-            retimed = {}
+            retimed, findings = {}, []
             try:  # cleaned and retimed: a fast dancer is replayed slower where needed, not refused
                 (t, q), info = clean(t, q, rate=self.show.rate, profile=self.profile, source=source)
                 retimed = {"stretch": round(info.retime.stretch, 4),
                            "spans": [str(s) for s in info.retime.spans[:10]]}
                 tr, qr = replay(q, plan.body_duration - seconds, self.show.rate, self.profile)
                 report = lint(tr, qr, profile=self.profile, recording=True, source=source)
+                ok, findings = report.ok, [f.hint for f in report.findings[:5]]
             except RetimeRefused as e:  # what slowing cannot fix (a collision, the dancer zone)
-                report = e.report
-            ok = report.ok
+                ok, findings = False, [f.hint for f in e.report.findings[:5]]
+            except TrajectoryError as e:  # too short to clean (teach mode ended at once by a HOLD)
+                ok, findings = False, [str(e)]
             if not ok:  # never replay an unsafe recording: hold still instead
-                q = np.repeat(q[:1], len(q), axis=0)
+                q = np.repeat(q[:1], max(len(q), 2), axis=0)
             np.save(self._rec_path(plan), np.column_stack([np.arange(len(q)) / self.show.rate, q]))
             self.log.write("teach_recorded", cue=cue.index, seconds=round(len(q) / self.show.rate, 3), ok=ok,
-                           findings=[f.hint for f in report.findings[:5]], **retimed)
+                           findings=findings, **retimed)
             self.clock.moved(position=seconds)
             self._tick()
             self._save()
+            if self.interrupt.is_set():    # cut short by a command: apply it (GO then replays what was taught)
+                self._after_stop()
         t, q = self._replay(plan)
         k0 = self._replay_index(plan, t)
         t, q = t[k0:], q[k0:]
