@@ -191,7 +191,7 @@ class CuePlayer:
         else:
             ev = r.wait_for_tap(threshold=cue.material.args.get("threshold", 20.0), timeout=seconds)
             trace = getattr(r, "tap_trace", (np.zeros(0),))[0]
-            done = float(trace[-1] - trace[0]) if len(trace) > 1 else 0.0
+            done = float(trace[-1] - trace[0]) + r.dt if len(trace) else 0.0
             cut = ev is None and self.interrupt.is_set()
             self.log.write("tap", cue=cue.index, tapped=ev is not None,
                            waited_s=None if ev is None else round(ev.waited_s, 3),
