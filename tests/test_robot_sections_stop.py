@@ -11,7 +11,7 @@ import pytest
 from breathless_kit.robot import connect
 from breathless_kit.robot.sim import SimRobot, hand_guiding
 
-AFTER = 0.6          # s of controller time before the stop is asked
+AFTER = 0.3          # s of controller time before the stop is asked
 
 
 def _robot(where):
