@@ -3,9 +3,16 @@ crashes: the simulated robot runs in its own driver process, as the arm does on 
 
 Figures: wall time against the 10-minute goal and against real time (8 h), and against a
 baseline measured in the same run — sampling the whole compiled timeline once (what
-any rehearsal must at least compute). Peak memory is the largest runner process's RSS.
+any rehearsal must at least compute). Peak memory is the largest runner process's RSS: the
+rehearsal runs in a fresh Python process of its own, so that the children of earlier
+benchmarks (JupyterLab, Chromium) do not count (``RUSAGE_CHILDREN`` keeps the largest
+child a process ever waited for).
 """
+import json
+import os
 import resource
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -18,17 +25,16 @@ GOAL_S = 600.0
 
 def run():
     from breathless_kit.show.compile import compile_show
-    from breathless_kit.show.rehearse import rehearse
 
     show = compile_show(SHEET)
     t0 = time.perf_counter()
     samples = sum(t.size for t, _ in show.chunks(20.0))
     baseline = time.perf_counter() - t0
-    with tempfile.TemporaryDirectory() as d:
-        t0 = time.perf_counter()
-        rep = rehearse(SHEET, fast=True, faults=FAULTS, seed=1, workdir=d)
-        wall = time.perf_counter() - t0
-    peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p)}
+    out = subprocess.run([sys.executable, "-m", "benchmarks.bench_show", "--measure"], cwd=ROOT, env=env,
+                         capture_output=True, text=True, check=True)
+    measured = json.loads(out.stdout.strip().splitlines()[-1])
+    rep, wall, peak_mb = measured["report"], measured["wall"], measured["peak_mb"]
     full_mb = samples * 6 * 8 / 2**20
     print(f"   show {rep['show_duration_s'] / 3600:.2f} h, {rep['cues_completed']}/{rep['cues_total']} cues, "
           f"faults {rep['faults_recovered']}/{rep['faults_injected']} recovered, "
@@ -41,5 +47,19 @@ def run():
           f"({peak_mb / full_mb:.2f} × the {full_mb:.0f} MB the whole timeline would take)")
 
 
+def _measure():
+    """In a fresh process: rehearse, print wall time, report and the largest child's peak RSS as JSON."""
+    from breathless_kit.show.rehearse import rehearse
+
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        rep = rehearse(SHEET, fast=True, faults=FAULTS, seed=1, workdir=d)
+        wall = time.perf_counter() - t0
+    peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    keys = ("show_duration_s", "cues_completed", "cues_total", "faults_recovered", "faults_injected",
+            "max_resume_jump_rad", "runner_runs")
+    print(json.dumps({"report": {k: rep[k] for k in keys}, "wall": wall, "peak_mb": peak_mb}))
+
+
 if __name__ == "__main__":
-    run()
+    _measure() if "--measure" in sys.argv else run()

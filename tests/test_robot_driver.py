@@ -90,6 +90,28 @@ def test_a_killed_driver_is_seen_at_once_and_replaced_where_the_arm_was(sig):
         r.close()
 
 
+def test_a_driver_killed_while_a_stream_callback_reads_the_state_raises_instead_of_hanging():
+    """The runner's per-sample callback reads ``state()``: a death seen there belongs to the stream
+    in flight (DriverCrash to its caller), never to the idle watcher, which would swap the driver
+    under the stream and leave it waiting for reports that never come."""
+    r = connect("sim", realtime=True)
+    try:
+        t, q = sway(3.0, amp=0.2).sample(500)
+        r.move_to_start(t, q)
+        first = r.pid
+        threading.Timer(0.8, lambda: r.kill(signal.SIGKILL)).start()
+        seen = []
+        t0 = time.perf_counter()
+        with pytest.raises(DriverCrash, match="SIGKILL"):
+            r.play(t, q, on_sample=lambda i, ti, qi: seen.append(r.state().timestamp) if i % 50 == 0 else None)
+        assert time.perf_counter() - t0 < 2.5          # raised near the kill (0.8 s), not after a timeout
+        assert seen and r.pid == first                  # the stream's caller recovers, not the watcher
+        r.recover()
+        assert r.pid != first and r.state().timestamp >= seen[-1]
+    finally:
+        r.close()
+
+
 def test_request_stop_from_another_thread_ramps_down_at_once():
     r = connect("sim", realtime=True)
     try:

@@ -100,6 +100,7 @@ class DriverRobot(Robot):
         self._fired: set = set()
         self._closing = False
         self._raised_for = None     # the pid of the dead driver whose DriverCrash went to a caller
+        self._busy = 0              # requests in flight (a callback of a stream may ask for the state)
         self.last_crash: dict | None = None
         self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
         self.restarts = 0
@@ -132,7 +133,7 @@ class DriverRobot(Robot):
         death is noted and a new driver is started and the controller recovered (as :meth:`recover`
         does), so the next call finds a live driver."""
         with self._lock:                         # a call in progress sees the death within WATCH_S
-            if proc is not self._proc or self._closing or self._raised_for == proc.pid:
+            if proc is not self._proc or self._closing or self._busy or self._raised_for == proc.pid:
                 return                           # replaced, closed, or its caller recovers
             self._crashed(seen, raised=False)
             self.note("driver watcher: no call in progress; starting a new driver and recovering")
@@ -145,7 +146,8 @@ class DriverRobot(Robot):
         """Before a request: a driver found dead (idle until now) is replaced first; DriverCrash when
         a request in flight saw it die (the caller recovers) or no new one starts."""
         if self._dead():
-            self._driver_died(self._proc, time.perf_counter())
+            if not self._busy:   # inside a request (a stream's callback) the request's caller recovers
+                self._driver_died(self._proc, time.perf_counter())
             if self._dead():
                 raise self._crashed(time.perf_counter())
 
@@ -238,8 +240,12 @@ class DriverRobot(Robot):
     def _call(self, name, *args, **kwargs):
         with self._lock:
             self._live()
-            self._send("call", name, args, kwargs)
-            out = self._await()
+            self._busy += 1
+            try:
+                self._send("call", name, args, kwargs)
+                out = self._await()
+            finally:
+                self._busy -= 1
             if isinstance(out, dict) and "__result__" in out:
                 for k, v in out.get("attrs", {}).items():
                     setattr(self, k, v)
@@ -275,53 +281,61 @@ class DriverRobot(Robot):
         return self._stream_remote("play", t, q, (lookahead, gain), stop, on_sample)
 
     def _stream_remote(self, op, t, q, params, stop, on_sample):
-        from .base import stop_requested
-
         with self._lock:
             self._live()
-            self._stop_asked.clear()
-            n = len(q)
-            ahead = int(AHEAD_S / DT) + 2 * self._block
-            sent = min(n, ahead)
-            self._send(op, t, q[:sent], n, params)
-            done = [0]
-            # the rest goes from a sender thread: this thread keeps reading the driver's reports, so
-            # neither end can block the other with both sending (socket buffers are small)
-            outbox: queue.Queue = queue.Queue()
-            courier = threading.Thread(target=self._courier, args=(outbox,), name="driver-blocks", daemon=True)
-            courier.start()
-
-            def progress(k, need=False, more=True):
-                nonlocal sent
-                if need:
-                    k = max(done[0], k - ahead)
-                if on_sample is not None:
-                    for i in range(done[0], min(k, n)):
-                        on_sample(i, t[i], q[i])
-                done[0] = max(done[0], k)
-                if stop is not None and not self._stop_asked.is_set() and stop_requested(stop):
-                    self.request_stop()
-                while more and sent < n and k + ahead > sent:   # in messages of at most MESSAGE samples
-                    upto = min(n, k + ahead + self._block, sent + MESSAGE)
-                    outbox.put(q[sent:upto])
-                    sent = upto
-
+            self._busy += 1
             try:
-                out = self._await(progress=progress)
-            except RobotFault as e:
-                if e.stats is not None:
-                    progress(e.stats.samples_sent, more=False)
-                raise
+                return self._stream_locked(op, t, q, params, stop, on_sample)
             finally:
-                while True:              # what was not sent is not needed; wait for the one in flight
-                    try:
-                        outbox.get_nowait()
-                    except queue.Empty:
-                        break
-                outbox.put(None)
-                courier.join(10.0)
-            progress(out.samples_sent, more=False)
-            return out
+                self._busy -= 1
+
+    def _stream_locked(self, op, t, q, params, stop, on_sample):
+        """:meth:`_stream_remote`'s body, under ``self._lock``, counted as a request in flight."""
+        from .base import stop_requested
+
+        self._stop_asked.clear()
+        n = len(q)
+        ahead = int(AHEAD_S / DT) + 2 * self._block
+        sent = min(n, ahead)
+        self._send(op, t, q[:sent], n, params)
+        done = [0]
+        # the rest goes from a sender thread: this thread keeps reading the driver's reports, so
+        # neither end can block the other with both sending (socket buffers are small)
+        outbox: queue.Queue = queue.Queue()
+        courier = threading.Thread(target=self._courier, args=(outbox,), name="driver-blocks", daemon=True)
+        courier.start()
+
+        def progress(k, need=False, more=True):
+            nonlocal sent
+            if need:
+                k = max(done[0], k - ahead)
+            if on_sample is not None:
+                for i in range(done[0], min(k, n)):
+                    on_sample(i, t[i], q[i])
+            done[0] = max(done[0], k)
+            if stop is not None and not self._stop_asked.is_set() and stop_requested(stop):
+                self.request_stop()
+            while more and sent < n and k + ahead > sent:   # in messages of at most MESSAGE samples
+                upto = min(n, k + ahead + self._block, sent + MESSAGE)
+                outbox.put(q[sent:upto])
+                sent = upto
+
+        try:
+            out = self._await(progress=progress)
+        except RobotFault as e:
+            if e.stats is not None:
+                progress(e.stats.samples_sent, more=False)
+            raise
+        finally:
+            while True:              # what was not sent is not needed; wait for the one in flight
+                try:
+                    outbox.get_nowait()
+                except queue.Empty:
+                    break
+            outbox.put(None)
+            courier.join(10.0)
+        progress(out.samples_sent, more=False)
+        return out
 
     def _courier(self, outbox):
         while True:
