@@ -107,6 +107,11 @@ def main(argv=None) -> int:
     except UserError as e:
         _error(args.command, e)
         return e.exit_code
+    except OSError as e:   # the file system refused what the checks could not foresee (/proc, a full disk)
+        where = f" {e.filename}" if getattr(e, "filename", None) else ""
+        _error(args.command, f"the system refused{where}: {e.strerror or e}; choose another path "
+                             "(or free space on the disk) and run it again")
+        return 2
     except (RecursionError, MemoryError) as e:   # input beyond a budget a reader did not bound
         _error(args.command, f"the input is too large or too deeply nested to read ({type(e).__name__}); "
                              "see the budgets in the README (Limits)")

@@ -108,3 +108,19 @@ def test_option_ranges():
             check_hostport("--osc", bad)
     with pytest.raises(UserError, match="--seed -1"):
         check_seed("--seed", -1)
+
+
+def test_a_write_the_system_refuses_is_exit_2_without_a_traceback(tmp_path, capsys):
+    """/proc passes the permission check as root but refuses new files: the CLI's last net."""
+    import numpy as np
+
+    from breathless_kit.cli import main
+
+    t = np.arange(0, 2, 0.002)
+    q = np.tile([np.pi, -1.9, 1.9, -1.6, -np.pi / 2, 0.0], (len(t), 1))
+    q[:, 2] += 0.2 * np.sin(np.pi * t) ** 2          # a slow, safe gesture
+    rec = tmp_path / "gesture.txt"
+    np.savetxt(rec, np.column_stack([t, q]))
+    assert main(["clean", str(rec), "-o", "/proc/breathless-out.csv"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "/proc" in err and "choose another path" in err
