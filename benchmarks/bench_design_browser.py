@@ -18,7 +18,6 @@ from __future__ import annotations
 import os
 import statistics
 import sys
-import time
 from pathlib import Path
 
 TESTS = Path(__file__).resolve().parent.parent / "tests"

@@ -56,8 +56,8 @@ def bench_stream(seconds: float):
         time.sleep(0.2)
         decoded = emu.status()["received"].get("servoJ", 0) - before
         robot.stop()
-        holds = _holds(robot, t, q, shorten(8, 3))
-        kills = _kills(robot, t, q, shorten(6, 2))
+        _holds(robot, t, q, shorten(8, 3))
+        _kills(robot, t, q, shorten(6, 2))
         robot.close()
     lost = stats.samples_sent - decoded
     print(f"   bare initPeriod/waitPeriod loop: p50 {bare['p50']:.3f} ms  p99 {bare['p99']:.3f} ms  "

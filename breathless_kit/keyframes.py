@@ -59,7 +59,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .expr import ExpressionError, format_angle, parse_number
+from .expr import ExpressionError, format_angle
 from .ur5e import JOINT_NAMES
 
 EASES = ("smooth", "through", "step")

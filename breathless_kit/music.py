@@ -342,8 +342,6 @@ def _tempogram_chunks(env: np.ndarray, sr: int, hop: int, win: int, chunk: int =
 def _tempo_sections(env: np.ndarray, sr: int, window: float = 4.0, threshold: float = 0.7):
     """Frame ranges ``[(a, z), ...]`` of steady tempo: cut where the 4 s tempogram before a frame
     differs from the one after it (cosine similarity under ``threshold``); no section under 3 s."""
-    import librosa
-
     k = 4   # at a quarter of the frame rate (23 ms): enough to see a tempo change, 4 × less work
     env4 = env[: len(env) // k * k].reshape(-1, k).max(axis=1)
     hop4 = HOP * k

@@ -445,9 +445,6 @@ class Robot:
         command), moving as the trajectory starts: use :meth:`move_to_start` first. A
         trajectory cut into chunks plays seamlessly chunk after chunk.
         """
-        from ..options import check_servo
-
-        check_servo(lookahead, gain, prefix="")   # before anything is sent
         t, q = check_trajectory(t, q)
         self._stop_asked.clear()
         return self._play_checked(t, q, lookahead, gain, stop, on_sample)
@@ -455,10 +452,9 @@ class Robot:
     def _play_checked(self, t, q, lookahead, gain, stop, on_sample) -> StreamStats:
         """:meth:`play` of a validated ``(t, q)``; ``q`` may be anything sliced like an (N, 6) array
         (the driver process streams a trajectory that is still arriving)."""
-        if not 0.03 <= lookahead <= 0.2:
-            raise UserError(f"lookahead {lookahead:g} s: servoJ accepts 0.03–0.2 s")
-        if not 100 <= gain <= 2000:
-            raise UserError(f"gain {gain:g}: servoJ accepts 100–2000")
+        from ..options import check_servo
+
+        check_servo(lookahead, gain, prefix="")   # before anything is sent
         here = self._start_q()
         gap = np.abs(q[0] - here)
         if gap.max() > START_TOLERANCE:

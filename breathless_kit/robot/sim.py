@@ -409,7 +409,6 @@ class SimRobot(Robot):
         else:
             dq = np.zeros((n, 6))
         arm = self.q + dq + self.rng.normal(0, 2e-5, (n, 6))
-        t0 = self.time
         recorded = [np.array([self.q])]
         block = REALTIME_BLOCK if self.realtime else BLOCK
         self._stop_asked.clear()

@@ -121,9 +121,6 @@ class SafetyError(UserError):
         self.report = report
 
 
-from ..problems import POLICIES  # noqa: E402  (the one policy vocabulary of the kit)
-
-
 def enforce(report: Report, policy: str = "strict") -> Report:
     """Apply a policy: ``strict`` raises :class:`SafetyError` on any finding; ``advisory`` returns."""
     from ..problems import decide

@@ -11,7 +11,6 @@ beat itself is not moved).
 """
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 
