@@ -7,11 +7,13 @@ to a hidden temporary file beside the target and renames it over the target, so 
 reader never sees half a file, and the temporary file is removed when anything fails
 (no stale ``.tmp`` left behind).
 
-The show's own files are private: :func:`private_folder` makes the state folder 0700
-(another user on the laptop cannot list, read or plant files in it) and every file
-written through :func:`atomic_path` is created 0600 by ``mkstemp`` under a fresh random
-name (``O_EXCL``: never a fixed ``.tmp`` name, so a planted symlink is never followed);
-``mode`` widens it on purpose (a motif a colleague may read).
+Every temporary file is created 0600 under a fresh random name (``O_EXCL``: never a fixed
+``.tmp`` name, so a planted symlink is never followed) and gets its final permissions just
+before the rename. Those are the user's: a file written over keeps the permissions it had, a
+new one gets what the umask gives any new file (a motif, a preview, a plot a colleague may
+read), unless ``mode`` says otherwise. The show's own files are private: :func:`private_folder`
+makes the state folder 0700 (another user on the laptop cannot list, read or plant files in it)
+and its writers pass ``mode=PRIVATE`` (0600).
 """
 from __future__ import annotations
 
@@ -21,6 +23,31 @@ import tempfile
 from pathlib import Path
 
 from .errors import UserError
+
+PRIVATE = 0o600   # the show's state, its secret, its recordings
+
+
+def _umask() -> int:
+    old = os.umask(0o022)
+    os.umask(old)
+    return old
+
+
+_UMASK = _umask()   # read once: os.umask can only be read by setting it
+
+
+def final_mode(path, mode: int | None = None) -> int:
+    """The permissions a file written to ``path`` ends with: ``mode`` when given; else those of
+    the file it replaces; else a new file's under the umask (0o666 & ~umask)."""
+    if mode is not None:
+        return mode
+    try:
+        st = os.stat(path)
+    except OSError:
+        return 0o666 & ~_UMASK
+    import stat
+
+    return stat.S_IMODE(st.st_mode) if stat.S_ISREG(st.st_mode) else 0o666 & ~_UMASK
 
 
 def _first_existing(path: Path) -> Path:
@@ -82,7 +109,7 @@ def private_folder(path) -> Path:
 def atomic_path(path, mode: int | None = None, durable: bool = False):
     """``with atomic_path(p) as tmp:`` write ``tmp``; on success it replaces ``p``, on failure it is removed.
 
-    ``tmp`` is created 0600 under a random name (``mode`` sets the final permissions);
+    ``tmp`` is created 0600 under a random name; the file ends with :func:`final_mode`;
     ``durable`` fsyncs the file and its folder (power loss keeps the old or the new file)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -91,8 +118,7 @@ def atomic_path(path, mode: int | None = None, durable: bool = False):
     tmp = Path(name)
     try:
         yield tmp
-        if mode is not None:
-            os.chmod(tmp, mode)
+        os.chmod(tmp, final_mode(path, mode))
         if durable:
             fd = os.open(tmp, os.O_RDONLY | os.O_NOFOLLOW)
             try:
@@ -124,7 +150,8 @@ def atomic_write_text(path, text: str, encoding: str = "utf-8", mode: int | None
 
 def atomic_write_bytes(path, data: bytes, mode: int | None = None, durable: bool = False) -> Path:
     """Write ``data`` to ``path`` atomically (as :func:`atomic_path`: a fresh random name, created
-    ``O_EXCL | O_NOFOLLOW`` 0600, renamed over the target; removed on failure); returns the path."""
+    ``O_EXCL | O_NOFOLLOW`` 0600, given :func:`final_mode`, renamed over the target; removed on
+    failure); returns the path."""
     import secrets
 
     path = Path(path)
@@ -146,8 +173,7 @@ def atomic_write_bytes(path, data: bytes, mode: int | None = None, durable: bool
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
-            if mode is not None:
-                os.fchmod(f.fileno(), mode)
+            os.fchmod(f.fileno(), final_mode(path, mode))
             if durable:
                 f.flush()
                 os.fsync(f.fileno())

@@ -376,10 +376,10 @@ class OscControl:
     def _save_counter(self, counter: int):
         if self.counter_path is None:
             return
-        from ..core.files import atomic_write_text
+        from ..core.files import PRIVATE, atomic_write_text
 
         try:
-            atomic_write_text(self.counter_path, f"{counter}\n")
+            atomic_write_text(self.counter_path, f"{counter}\n", mode=PRIVATE)
         except OSError as e:   # the gate still refuses replays while it runs
             self.events.append(("counter", [], f"could not save {self.counter_path}: {e}"))
 

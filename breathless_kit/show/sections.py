@@ -310,9 +310,9 @@ class CuePlayer:
                 ok, findings = False, [str(e)]
             if not ok:  # never replay an unsafe recording: hold still instead
                 q = np.repeat(q[:1], max(len(q), 2), axis=0)
-            from ..core.files import atomic_path
+            from ..core.files import PRIVATE, atomic_path
 
-            with atomic_path(self._rec_path(plan)) as tmp:
+            with atomic_path(self._rec_path(plan), mode=PRIVATE) as tmp:
                 with open(tmp, "wb") as f:
                     np.save(f, np.column_stack([np.arange(len(q)) / self.show.rate, q]))
             self.log.write("teach_recorded", cue=cue.index, seconds=round(len(q) / self.show.rate, 3), ok=ok,

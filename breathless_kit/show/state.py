@@ -2,12 +2,12 @@
 
 :class:`ShowState` holds the cue, the position in the cue, the wall-clock start and
 the show clock; :func:`save_state` writes it through the kit's one atomic helper
-(:func:`~breathless_kit.files.atomic_path`: a fresh random temporary name, 0600, renamed
+(:func:`~breathless_kit.core.files.atomic_path`: a fresh random temporary name, 0600, renamed
 over the old one), so a process killed at any instant leaves either the old or the new
 state, never half of one, and a symlink planted at a fixed ``.tmp`` name is never
 followed. :class:`ShowLog` appends one JSON object per line (cue start/end, fault,
 recovery, operator command), flushed at once, to a 0600 file opened without following
-symlinks. The state folder itself is made 0700 (:func:`~breathless_kit.files.private_folder`).
+symlinks. The state folder itself is made 0700 (:func:`~breathless_kit.core.files.private_folder`).
 """
 from __future__ import annotations
 
@@ -66,7 +66,7 @@ class ShowState:
 
 def save_state(path, state: ShowState, durable: bool = True) -> None:
     """Write ``state`` atomically (temp file + rename; ``durable`` also fsyncs for power loss)."""
-    from ..core.files import atomic_write_text
+    from ..core.files import PRIVATE, atomic_write_text
 
     path = Path(path)
     state.updated = time.time()
@@ -77,7 +77,7 @@ def save_state(path, state: ShowState, durable: bool = True) -> None:
                 stale.unlink()   # a symlink is removed, never followed
             except OSError:
                 pass
-    atomic_write_text(path, json.dumps(asdict(state)), durable=durable)
+    atomic_write_text(path, json.dumps(asdict(state)), mode=PRIVATE, durable=durable)
 
 
 _TIDIED: set = set()
