@@ -1,6 +1,7 @@
 """The emulator enforces a controller safety configuration, through the real ur_rtde client:
 what the kit's check passes streams with no protective stop; what it finds over a limit makes
 the emulated controller stop; stopping-distance limits make it slow the arm (speed_scaling)."""
+import threading
 import time
 
 import numpy as np
@@ -102,3 +103,116 @@ def test_a_stopping_distance_limit_makes_the_controller_slow_the_arm(tmp_path):
     # 8 mm from shoulder_pan alone at HOME: 0.381 m/s per rad/s · (2 ms + w / (2 · 20 rad/s²)) → w ≤ 0.877 rad/s
     assert speed.max() <= 0.877 * 1.01                # it never went faster than the limit allows
     assert not emu.events("fault", "protective_stop")
+
+
+# ----- the geometric limits: planes, the tool cone, joint ranges; the switch into reduced mode --------
+LIMITS = """safety:
+  name: %(name)s
+  normal:  {power: 300, momentum: 25, stopping_time: 400, stopping_distance: 500,
+            tool_speed: 1500, tool_force: 150, elbow_speed: 1500, elbow_force: 150}
+  reduced: {power: 300, momentum: 25, stopping_time: 400, stopping_distance: %(reduced_stop)s,
+            tool_speed: 1500, tool_force: 150, elbow_speed: 1500, elbow_force: 150}
+%(extra)s
+"""
+R_TOOL = float(np.hypot(*ur5e.fk(ur5e.HOME)[:2, 3]))            # the TCP's distance from the pan axis at HOME
+PHI_TOOL = float(np.arctan2(ur5e.fk(ur5e.HOME)[1, 3], ur5e.fk(ur5e.HOME)[0, 3]))
+
+
+def _pan_for_y(y):
+    """The shoulder_pan (from HOME) that puts the TCP at ``y`` (m): the pan turns the TCP about the
+    base's z axis on a circle of radius R_TOOL, from the angle PHI_TOOL (by hand from ``ur5e.fk``)."""
+    return ur5e.HOME[0] + np.arcsin(y / R_TOOL) - PHI_TOOL
+
+
+def _between(pan0, pan1, seconds=2.0, rate=500.0):
+    """shoulder_pan from pan0 to pan1, rest to rest (a raised-cosine speed)."""
+    return _swing(2 * (pan1 - pan0) / seconds, seconds, rate, pan0)
+
+
+def _config(tmp_path, name, extra="", reduced_stop=500):
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(LIMITS % {"name": name, "extra": extra, "reduced_stop": reduced_stop})
+    return path
+
+
+def _status(receive, dashboard):
+    """What the controller shows: (RTDE safety_mode, safety_status_bits, the dashboard's safetystatus)."""
+    time.sleep(0.05)
+    return receive.getSafetyMode(), int(receive.getSafetyStatusBits()), dashboard.safetystatus()
+
+
+def _protective(receive, dashboard):
+    mode, bits, text = _status(receive, dashboard)
+    assert mode == 3 and bits & 4 and not bits & 1 and text == "Safetystatus: PROTECTIVE_STOP", (mode, bits, text)
+
+
+def _normal(receive, dashboard):
+    mode, bits, text = _status(receive, dashboard)
+    assert mode == 1 and bits & 1 and not bits & 4 and text == "Safetystatus: NORMAL", (mode, bits, text)
+
+
+def _stop_event(emu, count):
+    """The new protective stop's event (exactly one more than ``count``)."""
+    emu.wait_for_event("fault", "protective_stop", count=count + 1, timeout=5.0)
+    stops = emu.events("fault", "protective_stop")
+    assert len(stops) == count + 1, [s["args"]["reason"] for s in stops]
+    return stops[-1]["args"]
+
+
+def test_a_servoj_stream_that_crosses_a_tool_plane_is_slowed_then_protective_stopped(tmp_path):
+    """A tool plane y = 0.25 m (restricted side y > 0.25): a swing of shoulder_pan whose TCP ends 5 cm
+    short of it plays; one that would end 5 cm beyond is slowed by the controller before the plane
+    (speed_scaling falls, the slider target_speed_fraction stays 1.0), stopped with the plane named,
+    and the arm, measured, stands just short of the plane. robot.recover() clears the stop and the arm
+    moves back out."""
+    import dashboard_client
+    import rtde_receive
+
+    y_wall = 0.25
+    path = _config(tmp_path, "wall", "  planes:\n    - {name: wall, point: [0, %g, 0], normal: [0, 1, 0], restrict: tool}"
+                   % y_wall)
+    short = _between(ur5e.HOME[0], _pan_for_y(y_wall - 0.05))
+    cross = _between(short[1][-1, 0], _pan_for_y(y_wall + 0.05))
+    assert ur5e.fk(short[1][-1])[1, 3] == pytest.approx(y_wall - 0.05, abs=1e-9)   # the hand geometry holds
+    with start_emulator("127.0.0.170", safety=path) as emu:
+        robot = connect(f"ur:{emu.host}")
+        receive = rtde_receive.RTDEReceiveInterface(emu.host)
+        dashboard = dashboard_client.DashboardClient(emu.host)
+        dashboard.connect()
+        try:
+            robot.move_to_start(*short)
+            robot.play(*short)
+            assert not emu.events("fault", "protective_stop")
+            seen, done = [], threading.Event()
+
+            def watch():
+                while not done.is_set():
+                    seen.append((receive.getSpeedScaling(), receive.getTargetSpeedFraction()))
+                    time.sleep(0.005)
+
+            watcher = threading.Thread(target=watch, daemon=True)
+            watcher.start()
+            try:
+                with pytest.raises(ProtectiveStop):
+                    robot.play(*cross)
+            finally:
+                done.set()
+                watcher.join()
+            stop = _stop_event(emu, 0)
+            assert (stop["limit"], stop["name"], stop["point"], stop["unit"]) == ("plane", "wall", "tool", "m")
+            assert "'wall'" in stop["reason"] and stop["limit_set"] == "normal"
+            _protective(receive, dashboard)
+            time.sleep(0.3)                                            # braked to rest
+            y = ur5e.fk(np.array(receive.getActualQ()))[1, 3]
+            assert y_wall - 0.005 < y <= y_wall                        # slowed to the plane, never past it
+            assert -stop["value"] == pytest.approx(y_wall - y, abs=0.002)
+            assert min(s for s, _ in seen) < 0.9                       # the controller slowed the arm itself
+            assert {f for _, f in seen} == {1.0}                       # the speed slider was never touched
+            robot.recover()
+            _normal(receive, dashboard)
+            robot.move_to_start(*short)                                # back out, away from the plane: allowed
+            assert len(emu.events("fault", "protective_stop")) == 1
+        finally:
+            dashboard.disconnect()
+            receive.disconnect()
+            robot.close()

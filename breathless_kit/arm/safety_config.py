@@ -3,10 +3,12 @@
 A configuration has two limit sets, ``normal`` and ``reduced`` (reduced when the tool crosses
 a trigger plane or an input says so), each with the general robot limits — power (W),
 momentum (kg·m/s), stopping time (s), stopping distance (m), tool speed and force, elbow
-speed and force (m/s, N) — and joint speed limits (rad/s); joint position ranges (rad); the
-payload and TCP offset as set on the pendant; safety planes (a point and an outward normal in
-the base frame; ``restrict: tool`` or ``tool_and_elbow``, or ``trigger_reduced``); and a tool
-orientation cone (an axis in the base frame and the largest angle from it).
+speed and force (m/s, N) — and joint speed limits (rad/s); joint position ranges (rad; in files
+``joint_position: [[min, max] °] × 6``, ±360° when not given); the payload and TCP offset as
+set on the pendant; safety planes (a point and an outward normal in the base frame;
+``restrict: tool`` or ``tool_and_elbow``, or ``trigger_reduced``); and a tool orientation cone
+(``tool_orientation: {axis: [x, y, z], angle: °}``: the tool flange's z axis stays within
+``angle`` of ``axis``, in the base frame).
 
 The controller checks each limit with a tolerance (UR e-Series user manual, "Safety-related
 functions and interfaces"): :data:`TOLERANCE`. The kit stays that far inside every limit, so
@@ -180,10 +182,46 @@ def parse_safety_config(data, source: str = "<config>") -> SafetyConfig:
                             tuple(float(x) for x in n / np.linalg.norm(n)), restrict))
     if reduced is None and any(pl.restrict == "trigger_reduced" for pl in planes):
         p.add(field="safety.reduced", what="missing, but a plane triggers reduced mode; give the reduced limit set")
+    cone = None
+    if data.get("tool_orientation") is not None:
+        to = data["tool_orientation"]
+        axis = np.asarray(to.get("axis", []), dtype=float) if isinstance(to, dict) else np.zeros(0)
+        angle = to.get("angle") if isinstance(to, dict) else None
+        if axis.shape != (3,) or not np.linalg.norm(axis) > 0:
+            p.add(field="safety.tool_orientation.axis", what="expected a non-zero [x, y, z] in base (the cone's axis)")
+        elif isinstance(angle, bool) or not isinstance(angle, (int, float)) or not 0 < angle <= 180:
+            p.add(field="safety.tool_orientation.angle", what=f"expected the cone's half-angle in ° (0, 180], got {angle!r}")
+        else:
+            cone = (tuple(float(x) for x in axis / np.linalg.norm(axis)), math.radians(float(angle)))
+    ranges = _joint_ranges(p, data.get("joint_position"))
     decide(p, UserError)
     return SafetyConfig(name=str(data.get("name", Path(source).stem)), source=str(data.get("source", "")),
                         normal=normal, reduced=reduced, payload=Payload(float(mass), tuple(float(c) for c in cog)),
-                        tcp=tuple(float(c) for c in data.get("tcp", [0.0, 0.0, 0.0])), planes=tuple(planes))
+                        tcp=tuple(float(c) for c in data.get("tcp", [0.0, 0.0, 0.0])), planes=tuple(planes),
+                        tool_cone=cone, joint_position=ranges)
+
+
+def _joint_ranges(p: Problems, data) -> tuple:
+    """``joint_position: [[min, max] °] × 6`` (Joint Limits > Position Range, within ±360°) in rad;
+    no block: ±2π for every joint."""
+    full = ((-2 * math.pi, 2 * math.pi),) * 6
+    if data is None:
+        return full
+    ok = isinstance(data, (list, tuple)) and len(data) == 6
+    ranges = []
+    for r in data if ok else ():
+        good = (isinstance(r, (list, tuple)) and len(r) == 2
+                and all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in r)
+                and -360 <= r[0] < r[1] <= 360)
+        if not good:
+            ok = False
+            break
+        ranges.append((math.radians(float(r[0])), math.radians(float(r[1]))))
+    if not ok:
+        p.add(field="safety.joint_position", what="expected six [min, max] ranges in °, each within "
+              f"[-360, 360] with min < max (base, shoulder, elbow, wrist 1, wrist 2, wrist 3), got {data!r}")
+        return full
+    return tuple(ranges)
 
 
 def load_safety_config(name_or_path) -> SafetyConfig:

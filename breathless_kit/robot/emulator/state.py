@@ -12,7 +12,37 @@ stop only when the arm has arrived or stopped — and waits for command 0 to set
 the status back to 1.
 
 Limits as on the controller: a joint beyond ±2π or a commanded speed above
-π rad/s raises a protective stop.
+π rad/s raises a protective stop. With a safety configuration (``safety``, a
+:class:`~breathless_kit.arm.safety_config.SafetyConfig`; ``breathless emulator --safety``) it
+enforces the limit set in force (normal, or reduced past a trigger plane or on the reduced
+input: :meth:`Controller._mode`), the limit itself being the trip point (the kit keeps the
+controller's tolerance inside it):
+
+- measured over :data:`SAFETY_WINDOW` periods of the wall clock: momentum, power, tool and elbow
+  speed, each joint's speed and torque (rated) — beyond: a protective stop;
+- the speed scaling (RTDE ``speed_scaling``) for the stopping time and distance, applied to
+  moveJ (its clock slows), servoJ and speedJ alike: the largest factor with which a protective
+  stop (react for one period, then every joint slowing in proportion at
+  :data:`PROTECTIVE_DECELERATION`) ends within both limits. The scaling cannot brake harder than
+  the arm does: when the arm is already faster than that allows (a switch into the reduced set
+  at speed) a protective stop names the stopping time or distance;
+- the geometric limits, the UR manual's way ("the joint position limits, the safety planes and
+  the tool orientation limits take the expected stopping distance into account, i.e. the robot
+  motion will slow down before the limit is reached"): the safety planes (``tool``: the TCP with
+  its configured offset; ``tool_and_elbow``: the elbow too; restricted side
+  ``(x − point)·normal > 0``), the tool orientation cone and the joint position ranges
+  (:mod:`breathless_kit.arm.safety_geometry`). The arm heading for one is scaled so that the same
+  braking would stop it short of the limit; held within :data:`LIMIT_REACHED` of it (or found
+  beyond it) while its program still drives it on — it would cross — the controller
+  protective-stops it, naming the plane (UR's CB3 manual: program execution is aborted when the
+  TCP is about to cross a plane). Moving back out from beyond a limit (after a recovery) is
+  allowed. A plane or a cone is checked in moveJ, servoJ and speedJ, not in teach/force mode.
+
+Every stop logs ``fault``/``protective_stop`` with ``reason`` and, for a configured limit,
+``limit``, ``value``, ``limit_value``, ``unit`` and ``limit_set`` (and ``name``/``point``/``joint``);
+RTDE then shows ``safety_mode`` and ``safety_status`` 3 (PROTECTIVE_STOP) with bit 2 of
+``safety_status_bits``, the dashboard ``Safetystatus: PROTECTIVE_STOP``, until ``unlock
+protective stop``.
 
 The watchdog, as ``../shared/docs/ur-controller-protocol.md`` ("Watchdog, and a client
 that vanishes") describes the controller: ``setWatchdog(f)`` (command 35, action
@@ -71,6 +101,10 @@ from .script import REALTIME, STOP_SCRIPT, Program, command_name, decode_args
 N_REGISTERS = 48
 SAFETY_WINDOW = 10
 """Periods (20 ms of the wall clock) over which the emulated safety system measures speeds."""
+
+LIMIT_REACHED = {"m": 0.001, "rad": math.radians(0.1)}
+"""How close (m; rad for the tool cone and the joint ranges) the slowed arm may come to a geometric
+limit while its program still drives it on: closer, the controller stops it (it would cross)."""
 
 FT_BIAS = np.array([1.5, -0.8, 2.0, 0.05, -0.02, 0.01])  # N, Nm: what zeroFtSensor removes
 
@@ -131,6 +165,12 @@ class Controller:
         self.speed_scaling = 1.0    # < 1 while the stopping time/distance limits slow the arm
         self.clock = clock or time.perf_counter   # the wall clock the safety checks measure against
         self._recent = [None] * (SAFETY_WINDOW + 1)       # (wall time, q) of the last periods
+        self.momentum_measured = 0.0   # kg·m/s over the safety window (RTDE actual_momentum)
+        self._geometric = False        # the configuration has planes, a tool cone or joint ranges
+        if safety is not None:
+            from ...arm.safety_geometry import margins
+
+            self._geometric = bool(margins(self.q[None], safety))
 
     # ----- time and registers ------------------------------------------------------
     @property
@@ -239,12 +279,21 @@ class Controller:
         self.mode, self.qd = "idle", np.zeros(6)
 
     # ----- faults ------------------------------------------------------------------
-    def protective_stop(self, reason: str = "injected"):
+    def protective_stop(self, reason: str = "injected", **detail):
+        """Safety mode PROTECTIVE_STOP, the program stops, the arm brakes at
+        :data:`PROTECTIVE_DECELERATION`. ``detail`` (a limit's ``limit``, ``value``, ``limit_value``,
+        ``unit``, …) goes into the event's args beside ``reason``."""
         if self.safety_mode == NORMAL:
             self.safety_mode = PROTECTIVE_STOP
-            self.on_event({"kind": "fault", "name": "protective_stop", "args": {"reason": reason}})
+            self.on_event({"kind": "fault", "name": "protective_stop", "args": {"reason": reason, **detail}})
         self.stop_program()
         self._begin_stop(PROTECTIVE_DECELERATION)
+
+    def _limit_stop(self, limit: str, value: float, limit_value: float, unit: str, reason: str, **detail):
+        """A protective stop for a configured limit: the event names it, its value and unit, the
+        limit and the limit set in force."""
+        self.protective_stop(reason, limit=limit, value=float(value), limit_value=float(limit_value), unit=unit,
+                             limit_set=self.limit_set, **detail)
 
     def emergency_stop(self):
         self.safety_mode = ROBOT_EMERGENCY_STOP
@@ -389,14 +438,17 @@ class Controller:
         bad = np.abs(q) > ur5e.POSITION_LIMIT + 1e-9
         if np.any(bad):
             j = int(np.argmax(bad))
-            self.protective_stop(f"{what}: {ur5e.JOINT_NAMES[j]} at {q[j]:.3f} rad beyond ±2π")
+            self._limit_stop("joint_position", abs(q[j]), ur5e.POSITION_LIMIT[j], "rad",
+                             f"{what}: {ur5e.JOINT_NAMES[j]} at {q[j]:.3f} rad beyond ±2π", joint=ur5e.JOINT_NAMES[j])
             return False
         return True
 
-    def _scaling(self, qd) -> float:
-        """The controller's own slow-down (RTDE ``speed_scaling``) that keeps a protective stop from
-        ``qd`` within the configured stopping time and distance (the kit's braking model,
-        :func:`breathless_kit.safety.controller_limits.stopping`)."""
+    def _stopping_scale(self, qd) -> float:
+        """The controller's own slow-down that keeps a protective stop from ``qd`` within the
+        configured stopping time and distance (the kit's braking model,
+        :func:`breathless_kit.safety.controller_limits.stopping`): the largest ``s ≤ 1`` with
+        ``DT + s·w/a ≤ T`` and ``s·v·DT + s²·v·w/(2a) ≤ D`` (``w`` the fastest joint, ``v`` the fastest
+        watched point: tool, flange, elbow)."""
         if self.safety is None or not np.any(qd):
             return 1.0
         from ...arm.dynamics import point_speeds
@@ -405,10 +457,86 @@ class Controller:
         w = float(np.abs(qd).max())
         scale = min(1.0, PROTECTIVE_DECELERATION * max(lim.stopping_time - self.dt, 0.0) / w)
         v = max(float(s[0]) for s in point_speeds(self.q[None], qd[None], self.safety.tcp).values())
-        if v > 0:   # s·v·dt + s²·v·w/(2a) ≤ D  →  the positive root
-            a, b, c = v * w / (2 * PROTECTIVE_DECELERATION), v * self.dt, -lim.stopping_distance
-            scale = min(scale, (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a))
-        return max(scale, 0.0)
+        return max(min(scale, _braking_fit(v, lim.stopping_distance, w, self.dt)), 0.0)
+
+    def _stopping(self, qd) -> tuple[float, float]:
+        """``(time s, distance m)`` of a protective stop from ``qd`` (the model of :meth:`_stopping_scale`)."""
+        from ...arm.dynamics import point_speeds
+
+        w = float(np.abs(qd).max())
+        v = max(float(s[0]) for s in point_speeds(self.q[None], qd[None], self.safety.tcp).values())
+        return self.dt + w / PROTECTIVE_DECELERATION, v * self.dt + v * w / (2 * PROTECTIVE_DECELERATION)
+
+    def _approach_scale(self, qd) -> float | None:
+        """The slow-down before the geometric limits (planes, tool cone, joint ranges): the largest
+        ``s ≤ 1`` such that a protective stop from ``s·qd`` ends short of each limit the motion heads
+        for (the braking model of :meth:`_stopping_scale`, with the margin's own rate along ``qd``).
+        A limit the arm is within :data:`LIMIT_REACHED` of — or beyond — while its program still
+        drives it on: a protective stop naming the limit, and None."""
+        if not self._geometric or not np.any(qd):
+            return 1.0
+        from ...arm.safety_geometry import margins
+
+        w = float(np.abs(qd).max())
+        h = 1e-6 / w                                   # a 1 µrad step of the fastest joint along qd
+        scale = 1.0
+        for limit, g in margins(np.stack([self.q, self.q + qd * h]), self.safety):
+            rate = (g[1] - g[0]) / h                   # margin per second along qd; < 0: heading for it
+            if rate >= 0:
+                continue
+            if g[0] <= LIMIT_REACHED[limit.unit]:
+                self._geometric_stop(limit, float(g[0]), -rate)
+                return None
+            scale = min(scale, _braking_fit(-rate, float(g[0]), w, self.dt))
+        return scale
+
+    def _geometric_stop(self, limit, margin: float, rate: float):
+        where = "beyond" if margin < 0 else "at" if margin == 0 else "short of"
+        if limit.unit == "m":
+            size, speed = f"{abs(margin) * 1000:.1f} mm", f"{rate:.3f} m/s"
+        else:
+            size, speed = f"{math.degrees(abs(margin)):.2f}°", f"{math.degrees(rate):.1f} °/s"
+        if limit.kind == "plane":
+            what = f"safety plane {limit.name!r}: the {limit.point} is {size} {where} it"
+        elif limit.kind == "tool_orientation":
+            what = f"tool orientation: the tool axis is {size} {where} the edge of its cone"
+        else:
+            what = f"joint position: {limit.name} is {size} {where} the end of its configured range"
+        self._limit_stop(limit.kind, -margin, 0.0, limit.unit,
+                         f"{what} while the motion still heads for it at {speed} (before the controller's "
+                         "slow-down): it would cross",
+                         name=limit.name, point=limit.point)
+
+    def _governed(self, qd) -> float | None:
+        """The speed scaling the controller applies to the period's nominal joint speeds ``qd``:
+        the stopping limits' and the geometric limits' slow-down, and no sharper a slow-down than
+        the arm can brake (the fastest joint loses at most ``PROTECTIVE_DECELERATION·DT`` per period).
+        Where even that leaves a protective stop longer than the stopping time or distance limit
+        (the arm already faster than the limit set in force allows, e.g. just after a switch to the
+        reduced set), a protective stop naming the limit, and None."""
+        if self.safety is None:
+            return 1.0
+        approach = self._approach_scale(qd)
+        if approach is None:
+            return None
+        stop = self._stopping_scale(qd)
+        scale = min(stop, approach)
+        w, w_now = float(np.abs(qd).max()), float(np.abs(self.qd).max())
+        if w > 0:
+            scale = max(scale, min(1.0, (w_now - PROTECTIVE_DECELERATION * self.dt) / w))
+        if scale > stop * (1 + 1e-6) + 1e-12:
+            lim = self.safety.limits(self.limit_set)
+            t_stop, d_stop = self._stopping(qd * scale)
+            if d_stop > lim.stopping_distance:
+                self._limit_stop("stopping_distance", d_stop, lim.stopping_distance, "m",
+                                 f"stopping distance {d_stop * 1000:.0f} mm above the {self.limit_set} limit "
+                                 f"{lim.stopping_distance * 1000:g} mm: the arm is faster than it can brake within it")
+            else:
+                self._limit_stop("stopping_time", t_stop, lim.stopping_time, "s",
+                                 f"stopping time {t_stop * 1000:.0f} ms above the {self.limit_set} limit "
+                                 f"{lim.stopping_time * 1000:g} ms: the arm is faster than it can brake within it")
+            return None
+        return scale
 
     def _mode(self) -> str:
         """The limit set in force now: reduced while the reduced input is high or the TCP is past a
@@ -448,19 +576,29 @@ class Controller:
 
         lim = self.safety.limits(self._mode())
         got = dynamics.measures(self.q[None], qd, qdd, self.safety.payload, self.safety.tcp)
-        measured = (("momentum", float(got["momentum"][0]), lim.momentum, "kg·m/s"),
+        self.momentum_measured = float(got["momentum"][0])
+        measured = (("momentum", self.momentum_measured, lim.momentum, "kg·m/s"),
                     ("power", float(got["power"][0]), lim.power, "W"),
                     ("tool speed", float(got["tool"][0]), lim.tool_speed, "m/s"),
                     ("elbow speed", float(got["elbow"][0]), lim.elbow_speed, "m/s"))
         for name, value, limit, unit in measured:
             if value > limit:
-                self.protective_stop(f"{name} {value:.3g} {unit} above the {self.limit_set} limit {limit:g} {unit}")
+                self._limit_stop(name.replace(" ", "_"), value, limit, unit,
+                                 f"{name} {value:.3g} {unit} above the {self.limit_set} limit {limit:g} {unit}")
                 return False
+        over = np.abs(qd[0]) / np.asarray(lim.joint_speed)
+        if np.any(over > 1.0):
+            j = int(np.argmax(over))
+            self._limit_stop("joint_speed", abs(qd[0, j]), lim.joint_speed[j], "rad/s",
+                             f"joint speed: {ur5e.JOINT_NAMES[j]} {math.degrees(abs(qd[0, j])):.1f} °/s above the "
+                             f"{self.limit_set} limit {math.degrees(lim.joint_speed[j]):g} °/s", joint=ur5e.JOINT_NAMES[j])
+            return False
         tau = got["torque"][0]
         if np.any(np.abs(tau) > ur5e.EFFORT_LIMIT):
             j = int(np.argmax(np.abs(tau) / ur5e.EFFORT_LIMIT))
-            self.protective_stop(f"joint torque: {ur5e.JOINT_NAMES[j]} {abs(tau[j]):.1f} N·m above its rated "
-                                 f"{ur5e.EFFORT_LIMIT[j]:g} N·m")
+            self._limit_stop("joint_torque", abs(tau[j]), ur5e.EFFORT_LIMIT[j], "N·m",
+                             f"joint torque: {ur5e.JOINT_NAMES[j]} {abs(tau[j]):.1f} N·m above its rated "
+                             f"{ur5e.EFFORT_LIMIT[j]:g} N·m", joint=ur5e.JOINT_NAMES[j])
             return False
         return True
 
@@ -472,7 +610,12 @@ class Controller:
         dt, qd_prev = self.dt, self.qd
         mode = self.mode
         if mode == "move":
-            self.move_t += dt
+            # the controller's scaling slows the move along its own path: its clock runs at ``scale``
+            scale = self._governed(self.move.at(self.move_t + dt)[1])
+            if scale is None:
+                return
+            self.speed_scaling = scale
+            self.move_t += dt * scale
             q, qd, _ = self.move.at(self.move_t)
             self.q_target = self.move.q1
             if self.move_t >= self.move.duration:
@@ -480,7 +623,7 @@ class Controller:
                 if self.move_async:
                     self.move_async = False
                     self._signal_async(-1)
-            self.q, self.qd = q, qd
+            self.q, self.qd = q, qd * scale
         elif mode == "servo":
             s = self.servo
             ff = s["ff"] if s["fresh"] else np.zeros(6)
@@ -489,16 +632,26 @@ class Controller:
             self.q_target = s["q"]
             if np.any(np.abs(ff) > ur5e.VELOCITY_LIMIT * 1.02):
                 j = int(np.argmax(np.abs(ff)))
-                self.protective_stop(f"servoJ: the targets ask {ur5e.JOINT_NAMES[j]} for "
-                                     f"{abs(ff[j]):.2f} rad/s, above π rad/s")
+                self._limit_stop("joint_speed", abs(ff[j]), ur5e.VELOCITY_LIMIT[j], "rad/s",
+                                 f"servoJ: the targets ask {ur5e.JOINT_NAMES[j]} for {abs(ff[j]):.2f} rad/s, above π rad/s",
+                                 joint=ur5e.JOINT_NAMES[j])
                 return
-            qd = motion.servo_velocity(self.q, s["q"] - ff * dt, ff, s["tau"])
-            self.speed_scaling = self._scaling(qd)
-            self.qd = np.clip(qd * self.speed_scaling, -ur5e.VELOCITY_LIMIT, ur5e.VELOCITY_LIMIT)
+            qd = np.clip(motion.servo_velocity(self.q, s["q"] - ff * dt, ff, s["tau"]),
+                         -ur5e.VELOCITY_LIMIT, ur5e.VELOCITY_LIMIT)
+            scale = self._governed(qd)
+            if scale is None:
+                return
+            self.speed_scaling = scale
+            self.qd = qd * scale
             self.q = self.q + self.qd * dt
         elif mode == "speed":
-            self.qd = np.clip(motion.accelerate_towards(self.qd, self.speed_target, self.speed_accel, dt),
-                              -ur5e.VELOCITY_LIMIT, ur5e.VELOCITY_LIMIT)
+            qd = np.clip(motion.accelerate_towards(self.qd, self.speed_target, self.speed_accel, dt),
+                         -ur5e.VELOCITY_LIMIT, ur5e.VELOCITY_LIMIT)
+            scale = self._governed(qd)
+            if scale is None:
+                return
+            self.speed_scaling = scale
+            self.qd = qd * scale
             self.q = self.q + self.qd * dt
         elif mode == "stop":
             self.qd = motion.decelerate(self.qd, self.stop_rate, dt)
@@ -520,7 +673,7 @@ class Controller:
         if mode not in ("move", "servo"):
             self.q_target = self.q
         self.qdd = (self.qd - qd_prev) / dt
-        if mode != "servo":
+        if mode not in ("move", "servo", "speed"):
             self.speed_scaling = 1.0
         if mode == "idle":
             self._recent = [None] * (SAFETY_WINDOW + 1)
@@ -552,10 +705,24 @@ class Controller:
             "robot_status_bits": ((1 if powered else 0) | (2 if playing else 0),),
             "safety_status_bits": (SAFETY_BITS.get(self.safety_mode, 0),),
             "speed_scaling": (self.speed_scaling,), "target_speed_fraction": (1.0,),
+            "actual_momentum": (self.momentum_measured if self.mode in ("move", "servo", "speed") else 0.0,),
             "actual_main_voltage": (48.0,), "actual_robot_voltage": (48.0 if powered else 0.0,),
             "actual_tool_accelerometer": (0.0, 0.0, 9.81),
             "tcp_force_scalar": (float(np.linalg.norm(force[:3])),),
         }
+
+
+def _braking_fit(rate: float, room: float, w: float, dt: float) -> float:
+    """The largest ``s`` in [0, 1] with ``s·rate·dt + s²·rate·w/(2a) ≤ room``: a point approaching at
+    ``s·rate`` keeps going for one period, then slows in step with the fastest joint (``s·w`` rad/s,
+    braking at ``a`` = PROTECTIVE_DECELERATION) and stops within ``room``."""
+    if rate <= 0:
+        return 1.0
+    if room <= 0:
+        return 0.0
+    a, b = rate * w / (2 * PROTECTIVE_DECELERATION), rate * dt
+    root = 2 * room / (b + math.sqrt(b * b + 4 * a * room))     # (−b + √(b² + 4a·room)) / 2a, stable
+    return min(1.0, root)
 
 
 class _Shifted:
