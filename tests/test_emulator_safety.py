@@ -216,3 +216,92 @@ def test_a_servoj_stream_that_crosses_a_tool_plane_is_slowed_then_protective_sto
             dashboard.disconnect()
             receive.disconnect()
             robot.close()
+
+
+A2, D1 = -0.425, 0.1625          # UR5e DH: upper arm length, shoulder height (m)
+
+
+def _elbow_x(q):
+    """The elbow joint's x (m), by hand: the shoulder at height D1 on the pan axis, the upper arm A2
+    long, turned by the pan q1 and lifted by q2."""
+    return A2 * np.cos(q[1]) * np.cos(q[0])
+
+
+def _tool_angle(q):
+    """The tool axis' angle (rad) from straight down, from ``ur5e.fk``."""
+    return float(np.arccos(np.clip(-ur5e.fk(q)[2, 2], -1.0, 1.0)))
+
+
+def test_moveJ_into_the_elbow_plane_the_tool_cone_and_a_joint_range_protective_stops_naming_each(tmp_path):
+    """One configuration, through the real ur_rtde client's own moveJ: a tool_and_elbow plane behind
+    the base (x < −0.20 m) and a tool-only plane in front of it (x < −0.17 m, which the elbow may
+    pass), a 20° cone about straight down, wrist_3 within ±30°. Each move ending 5 cm / 5° short
+    plays; each one ending as far beyond is stopped at the limit with the limit named — the elbow
+    for the plane — and the arm stands just short of it; the dashboard's unlock protective stop and
+    close safety popup, and a fresh script, clear it."""
+    import dashboard_client
+    import rtde_control
+    import rtde_receive
+
+    path = _config(tmp_path, "box", """  planes:
+    - {name: front, point: [-0.17, 0, 0], normal: [-1, 0, 0], restrict: tool}
+    - {name: back, point: [-0.20, 0, 0], normal: [-1, 0, 0], restrict: tool_and_elbow}
+  tool_orientation: {axis: [0, 0, -1], angle: 20}
+  joint_position: [[-360, 360], [-360, 360], [-360, 360], [-360, 360], [-360, 360], [-30, 30]]""")
+    home = np.array(ur5e.HOME)
+
+    def lift_to(x):
+        """HOME with the shoulder lifted so that the elbow is at ``x``."""
+        q = home.copy()
+        q[1] = -np.arccos(x / (A2 * np.cos(q[0])))
+        return q
+
+    def wrist1_to(angle):
+        q = home.copy()
+        q[3] += np.radians(angle) + _tool_angle(home)     # wrist_1 tilts the tool axis in the x–z plane
+        return q
+
+    def wrist3_to(deg):
+        q = home.copy()
+        q[5] = np.radians(deg)
+        return q
+
+    cases = [("back", "elbow", lift_to(-0.15), lift_to(-0.25), lambda q: _elbow_x(q) + 0.20, 0.005),
+             ("cone", "tool", wrist1_to(15), wrist1_to(25), lambda q: np.radians(20) - _tool_angle(q), np.radians(0.5)),
+             ("wrist_3", "wrist_3", wrist3_to(25), wrist3_to(35), lambda q: np.radians(30) - q[5], np.radians(0.5))]
+    assert _elbow_x(lift_to(-0.25)) == pytest.approx(ur5e.dh_frames(lift_to(-0.25)[None])[1][0, 0, 3])
+    assert _tool_angle(wrist1_to(25)) == pytest.approx(np.radians(25))
+    with start_emulator("127.0.0.171", safety=path) as emu:
+        receive = rtde_receive.RTDEReceiveInterface(emu.host)
+        control = rtde_control.RTDEControlInterface(emu.host)
+        dashboard = dashboard_client.DashboardClient(emu.host)
+        dashboard.connect()
+        try:
+            for n, (name, point, short, beyond, margin, near) in enumerate(cases):
+                assert control.moveJ(short.tolist(), 1.2, 2.5)
+                assert not emu.events("fault", "protective_stop")[n:], name        # 5 short: no stop
+                assert margin(np.array(receive.getActualQ())) > 0
+                control.moveJ(beyond.tolist(), 1.2, 2.5)
+                stop = _stop_event(emu, n)
+                assert (stop["name"], stop["point"]) == (name, point), stop
+                assert stop["limit"] == {"back": "plane", "cone": "tool_orientation"}.get(name, "joint_position")
+                assert stop["unit"] == ("m" if name == "back" else "rad") and stop["limit_set"] == "normal"
+                _protective(receive, dashboard)
+                assert not control.moveJ(home.tolist(), 1.2, 2.5)                  # refused while stopped
+                time.sleep(0.2)
+                left = margin(np.array(receive.getActualQ()))
+                assert 0 <= left < near, (name, left)                              # at the limit, not past it
+                dashboard.unlockProtectiveStop()                                   # throws unless "Protective stop releasing"
+                dashboard.closeSafetyPopup()
+                _normal(receive, dashboard)
+                control.reuploadScript()
+                deadline = time.monotonic() + 5
+                while not control.isProgramRunning() and time.monotonic() < deadline:
+                    time.sleep(0.01)
+                assert control.moveJ(home.tolist(), 1.2, 2.5)                      # back out: allowed
+                assert len(emu.events("fault", "protective_stop")) == n + 1
+        finally:
+            dashboard.disconnect()
+            control.stopScript()
+            control.disconnect()
+            receive.disconnect()
