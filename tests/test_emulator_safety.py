@@ -151,6 +151,17 @@ def _normal(receive, dashboard):
     assert mode == 1 and bits & 1 and not bits & 4 and text == "Safetystatus: NORMAL", (mode, bits, text)
 
 
+def _settled(emu, timeout=5.0):
+    """The emulator's status once the arm has come to rest (it lags a stream the controller slowed)."""
+    deadline, still = time.monotonic() + timeout, 0
+    while True:
+        status = emu.status()
+        still = still + 1 if max(map(abs, status["qd"])) < 1e-4 else 0
+        if still == 5 or time.monotonic() > deadline:
+            return status
+        time.sleep(0.02)
+
+
 def _stop_event(emu, count):
     """The new protective stop's event (exactly one more than ``count``)."""
     emu.wait_for_event("fault", "protective_stop", count=count + 1, timeout=5.0)
@@ -305,3 +316,47 @@ def test_moveJ_into_the_elbow_plane_the_tool_cone_and_a_joint_range_protective_s
             control.stopScript()
             control.disconnect()
             receive.disconnect()
+
+
+def test_crossing_a_trigger_plane_faster_than_the_reduced_set_allows_protective_stops(tmp_path):
+    """A trigger_reduced plane at y = 0.25 m and a reduced stopping distance of 4 mm: the reduced set
+    applies the moment the TCP crosses. A slow swing across it (0.2 rad/s there: a stop takes
+    0.6 mm) plays on in reduced mode; a fast one (about 0.9 rad/s there: 8 mm) cannot be braked
+    within the reduced limit in time — the controller stops it, naming the stopping distance and
+    the reduced set, just past the plane."""
+    from breathless_kit.arm.controller import DT, PROTECTIVE_DECELERATION
+
+    path = _config(tmp_path, "trigger", "  planes:\n    - {name: dancer, point: [0, 0.25, 0], normal: [0, 1, 0], "
+                   "restrict: trigger_reduced}", reduced_stop=4)
+    slow = _between(ur5e.HOME[0], _pan_for_y(0.30), seconds=4.0)
+    fast = _between(ur5e.HOME[0], _pan_for_y(0.30), seconds=1.0)
+    pan = fast[1][:, 0]
+    crossing = float(np.gradient(pan, DT)[np.argmax(pan > _pan_for_y(0.25))])    # the swing's speed at the plane
+    with start_emulator("127.0.0.172", safety=path) as emu:
+        robot = connect(f"ur:{emu.host}", profile="ur5e")
+        try:
+            robot.move_to_start(*slow)
+            assert emu.status()["limit_set"] == "normal"
+            robot.play(*slow)
+            assert emu.status()["limit_set"] == "reduced" and not emu.events("fault", "protective_stop")
+            robot.move_to_start(*fast)                       # back to HOME, out of reduced mode (20 mm on)
+            status = _settled(emu)                           # the reduced set's scaling made the arm lag the stream
+            assert status["limit_set"] == "normal" and status["q"][0] == pytest.approx(ur5e.HOME[0], abs=1e-3)
+            with pytest.raises(ProtectiveStop):
+                robot.play(*fast)
+            stop = _stop_event(emu, 0)
+            assert (stop["limit"], stop["limit_set"], stop["unit"]) == ("stopping_distance", "reduced", "m")
+            assert stop["value"] > stop["limit_value"] == pytest.approx(0.004)
+            # by hand: only the pan moves, the TCP at R_TOOL from its axis is the fastest point:
+            # D = R·w·(DT + w/(2a)) for the arm's speed w when it stopped, above the reduced set's own
+            # w (D = 4 mm: 0.61 rad/s) — and no slower than the swing where it crossed (0.9 rad/s; the
+            # servo's pull can add to it when a busy machine bunches the packets)
+            a, w = PROTECTIVE_DECELERATION, stop["joint_speed"]
+            assert stop["joint"] == "shoulder_pan"
+            assert stop["value"] == pytest.approx(R_TOOL * w * (DT + w / (2 * a)), rel=1e-9)
+            assert R_TOOL * 0.60 * (DT + 0.60 / (2 * a)) < 0.004 < R_TOOL * 0.62 * (DT + 0.62 / (2 * a))
+            assert 0.61 < 0.8 * crossing < w
+            y = ur5e.fk(np.array(_settled(emu)["q"]))[1, 3]
+            assert 0.25 < y < 0.25 + 0.03                    # stopped just past the plane
+        finally:
+            robot.close()

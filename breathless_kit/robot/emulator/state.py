@@ -171,6 +171,7 @@ class Controller:
             from ...arm.safety_geometry import margins
 
             self._geometric = bool(margins(self.q[None], safety))
+        self._triggers = safety is not None and any(p.restrict == "trigger_reduced" for p in safety.planes)
 
     # ----- time and registers ------------------------------------------------------
     @property
@@ -510,7 +511,8 @@ class Controller:
     def _governed(self, qd) -> float | None:
         """The speed scaling the controller applies to the period's nominal joint speeds ``qd``:
         the stopping limits' and the geometric limits' slow-down, and no sharper a slow-down than
-        the arm can brake (the fastest joint loses at most ``PROTECTIVE_DECELERATION·DT`` per period).
+        the arm can brake (the fastest joint loses at most ``PROTECTIVE_DECELERATION·DT`` per period);
+        when the slow-down lifts, the scaling rises by no more than that either.
         Where even that leaves a protective stop longer than the stopping time or distance limit
         (the arm already faster than the limit set in force allows, e.g. just after a switch to the
         reduced set), a protective stop naming the limit, and None."""
@@ -523,18 +525,21 @@ class Controller:
         scale = min(stop, approach)
         w, w_now = float(np.abs(qd).max()), float(np.abs(self.qd).max())
         if w > 0:
+            # the scaling lifts as smoothly as it falls: the arm catches up with its lag at the same rate
+            scale = min(scale, self.speed_scaling + PROTECTIVE_DECELERATION * self.dt / w)
             scale = max(scale, min(1.0, (w_now - PROTECTIVE_DECELERATION * self.dt) / w))
         if scale > stop * (1 + 1e-6) + 1e-12:
             lim = self.safety.limits(self.limit_set)
             t_stop, d_stop = self._stopping(qd * scale)
+            fastest = {"joint": ur5e.JOINT_NAMES[int(np.argmax(np.abs(qd)))], "joint_speed": w * scale}
             if d_stop > lim.stopping_distance:
                 self._limit_stop("stopping_distance", d_stop, lim.stopping_distance, "m",
                                  f"stopping distance {d_stop * 1000:.0f} mm above the {self.limit_set} limit "
-                                 f"{lim.stopping_distance * 1000:g} mm: the arm is faster than it can brake within it")
+                                 f"{lim.stopping_distance * 1000:g} mm: the arm is faster than it can brake within it", **fastest)
             else:
                 self._limit_stop("stopping_time", t_stop, lim.stopping_time, "s",
                                  f"stopping time {t_stop * 1000:.0f} ms above the {self.limit_set} limit "
-                                 f"{lim.stopping_time * 1000:g} ms: the arm is faster than it can brake within it")
+                                 f"{lim.stopping_time * 1000:g} ms: the arm is faster than it can brake within it", **fastest)
             return None
         return scale
 
@@ -675,6 +680,8 @@ class Controller:
         self.qdd = (self.qd - qd_prev) / dt
         if mode not in ("move", "servo", "speed"):
             self.speed_scaling = 1.0
+        if self._triggers and self.safety_mode == NORMAL:
+            self._mode()                   # a trigger plane switches the set wherever the arm is, at rest too
         if mode == "idle":
             self._recent = [None] * (SAFETY_WINDOW + 1)
         elif self._check_limits(self.q, "joint position"):
