@@ -172,10 +172,10 @@ def _stop_event(emu, count):
 
 def test_a_servoj_stream_that_crosses_a_tool_plane_is_slowed_then_protective_stopped(tmp_path):
     """A tool plane y = 0.25 m (restricted side y > 0.25): a swing of shoulder_pan whose TCP ends 5 cm
-    short of it plays; one that would end 5 cm beyond is slowed by the controller before the plane
-    (speed_scaling falls, the slider target_speed_fraction stays 1.0), stopped with the plane named,
-    and the arm, measured, stands just short of the plane. robot.recover() clears the stop and the arm
-    moves back out."""
+    short of it plays; one that would end 5 cm beyond, heading across it at about 0.4 m/s (1.4 rad/s), is
+    slowed by the controller before the plane (the slider, target_speed_fraction, stays 1.0) and
+    stopped with the plane named; the arm, measured, stands just short of the plane — unslowed, a
+    stop at the plane would have carried it 0.4 m/s · (2 ms + 1.4/(2 · 20) s) ≈ 15 mm past. robot.recover() clears the stop and the arm moves back out."""
     import dashboard_client
     import rtde_receive
 
@@ -183,10 +183,10 @@ def test_a_servoj_stream_that_crosses_a_tool_plane_is_slowed_then_protective_sto
     path = _config(tmp_path, "wall", "  planes:\n    - {name: wall, point: [0, %g, 0], normal: [0, 1, 0], restrict: tool}"
                    % y_wall)
     short = _between(ur5e.HOME[0], _pan_for_y(y_wall - 0.05))
-    cross = _between(short[1][-1, 0], _pan_for_y(y_wall + 0.05))
+    cross = _between(short[1][-1, 0], _pan_for_y(y_wall + 0.05), seconds=0.5)
     assert ur5e.fk(short[1][-1])[1, 3] == pytest.approx(y_wall - 0.05, abs=1e-9)   # the hand geometry holds
     with start_emulator("127.0.0.170", safety=path) as emu:
-        robot = connect(f"ur:{emu.host}")
+        robot = connect(f"ur:{emu.host}", profile="ur5e")
         receive = rtde_receive.RTDEReceiveInterface(emu.host)
         dashboard = dashboard_client.DashboardClient(emu.host)
         dashboard.connect()
@@ -198,7 +198,7 @@ def test_a_servoj_stream_that_crosses_a_tool_plane_is_slowed_then_protective_sto
 
             def watch():
                 while not done.is_set():
-                    seen.append((receive.getSpeedScaling(), receive.getTargetSpeedFraction()))
+                    seen.append(receive.getTargetSpeedFraction())
                     time.sleep(0.005)
 
             watcher = threading.Thread(target=watch, daemon=True)
@@ -213,12 +213,11 @@ def test_a_servoj_stream_that_crosses_a_tool_plane_is_slowed_then_protective_sto
             assert (stop["limit"], stop["name"], stop["point"], stop["unit"]) == ("plane", "wall", "tool", "m")
             assert "'wall'" in stop["reason"] and stop["limit_set"] == "normal"
             _protective(receive, dashboard)
-            time.sleep(0.3)                                            # braked to rest
-            y = ur5e.fk(np.array(receive.getActualQ()))[1, 3]
+            y = ur5e.fk(np.array(_settled(emu)["q"]))[1, 3]
             assert y_wall - 0.005 < y <= y_wall                        # slowed to the plane, never past it
             assert -stop["value"] == pytest.approx(y_wall - y, abs=0.002)
-            assert min(s for s, _ in seen) < 0.9                       # the controller slowed the arm itself
-            assert {f for _, f in seen} == {1.0}                       # the speed slider was never touched
+            assert stop["speed_scaling"] < 0.5                         # the controller had slowed the arm itself
+            assert seen and set(seen) == {1.0}                         # the speed slider was never touched
             robot.recover()
             _normal(receive, dashboard)
             robot.move_to_start(*short)                                # back out, away from the plane: allowed

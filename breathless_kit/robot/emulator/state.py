@@ -506,7 +506,7 @@ class Controller:
         self._limit_stop(limit.kind, -margin, 0.0, limit.unit,
                          f"{what} while the motion still heads for it at {speed} (before the controller's "
                          "slow-down): it would cross",
-                         name=limit.name, point=limit.point)
+                         name=limit.name, point=limit.point, speed_scaling=self.speed_scaling)
 
     def _governed(self, qd) -> float | None:
         """The speed scaling the controller applies to the period's nominal joint speeds ``qd``:
