@@ -185,7 +185,7 @@ def test_a_servoj_stream_that_crosses_a_tool_plane_is_slowed_then_protective_sto
     short = _between(ur5e.HOME[0], _pan_for_y(y_wall - 0.05))
     cross = _between(short[1][-1, 0], _pan_for_y(y_wall + 0.05), seconds=0.5)
     assert ur5e.fk(short[1][-1])[1, 3] == pytest.approx(y_wall - 0.05, abs=1e-9)   # the hand geometry holds
-    with start_emulator("127.0.0.170", safety=path) as emu:
+    with start_emulator("127.0.0.174", safety=path) as emu:
         robot = connect(f"ur:{emu.host}", profile="ur5e")
         receive = rtde_receive.RTDEReceiveInterface(emu.host)
         dashboard = dashboard_client.DashboardClient(emu.host)
@@ -281,7 +281,7 @@ def test_moveJ_into_the_elbow_plane_the_tool_cone_and_a_joint_range_protective_s
              ("wrist_3", "wrist_3", wrist3_to(25), wrist3_to(35), lambda q: np.radians(30) - q[5], np.radians(0.5))]
     assert _elbow_x(lift_to(-0.25)) == pytest.approx(ur5e.dh_frames(lift_to(-0.25)[None])[1][0, 0, 3])
     assert _tool_angle(wrist1_to(25)) == pytest.approx(np.radians(25))
-    with start_emulator("127.0.0.171", safety=path) as emu:
+    with start_emulator("127.0.0.175", safety=path) as emu:
         receive = rtde_receive.RTDEReceiveInterface(emu.host)
         control = rtde_control.RTDEControlInterface(emu.host)
         dashboard = dashboard_client.DashboardClient(emu.host)
@@ -331,7 +331,7 @@ def test_crossing_a_trigger_plane_faster_than_the_reduced_set_allows_protective_
     fast = _between(ur5e.HOME[0], _pan_for_y(0.30), seconds=1.0)
     pan = fast[1][:, 0]
     crossing = float(np.gradient(pan, DT)[np.argmax(pan > _pan_for_y(0.25))])    # the swing's speed at the plane
-    with start_emulator("127.0.0.172", safety=path) as emu:
+    with start_emulator("127.0.0.176", safety=path) as emu:
         robot = connect(f"ur:{emu.host}", profile="ur5e")
         try:
             robot.move_to_start(*slow)
