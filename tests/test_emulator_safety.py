@@ -359,3 +359,25 @@ def test_crossing_a_trigger_plane_faster_than_the_reduced_set_allows_protective_
             assert 0.25 < y < 0.25 + 0.03                    # stopped just past the plane
         finally:
             robot.close()
+
+
+def test_joint_ranges_are_read_in_degrees_and_a_wrong_one_is_named(tmp_path):
+    """``joint_position`` in the pendant's degrees becomes radians; a wrong block names the field and
+    what to give; without one every joint keeps ±2π (and the emulator watches no range)."""
+    from breathless_kit.arm.safety_config import parse_safety_config
+    from breathless_kit.arm.safety_geometry import margins
+    from breathless_kit.core.errors import UserError
+
+    base = {"normal": {"power": 300, "momentum": 25, "stopping_time": 400, "stopping_distance": 500,
+                       "tool_speed": 1500, "tool_force": 150, "elbow_speed": 1500, "elbow_force": 150}}
+    ranges = [[-360, 360]] * 5 + [[-30, 45]]
+    config = parse_safety_config({**base, "joint_position": ranges})
+    assert config.joint_position[5] == pytest.approx((-np.pi / 6, np.pi / 4))
+    q = np.array(ur5e.HOME)
+    (limit, margin), = margins(q[None], config)
+    assert (limit.kind, limit.name, limit.unit) == ("joint_position", "wrist_3", "rad")
+    assert margin[0] == pytest.approx(np.pi / 6)                  # wrist_3 at 0: 30° from the lower end
+    assert margins(q[None], parse_safety_config(base)) == []
+    for bad in ([[-30, 45]], [[-360, 360]] * 5 + [[45, -30]], [[-360, 360]] * 5 + [[-400, 0]], "wide"):
+        with pytest.raises(UserError, match=r"safety\.joint_position: expected six \[min, max\] ranges in °"):
+            parse_safety_config({**base, "joint_position": bad})
