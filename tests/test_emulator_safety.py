@@ -322,7 +322,10 @@ def test_crossing_a_trigger_plane_faster_than_the_reduced_set_allows_protective_
     applies the moment the TCP crosses. A slow swing across it (0.2 rad/s there: a stop takes
     0.6 mm) plays on in reduced mode; a fast one (about 0.9 rad/s there: 8 mm) cannot be braked
     within the reduced limit in time — the controller stops it, naming the stopping distance and
-    the reduced set, just past the plane."""
+    the reduced set, just past the plane. In reduced mode RTDE and the dashboard show REDUCED."""
+    import dashboard_client
+    import rtde_receive
+
     from breathless_kit.arm.controller import DT, PROTECTIVE_DECELERATION
 
     path = _config(tmp_path, "trigger", "  planes:\n    - {name: dancer, point: [0, 0.25, 0], normal: [0, 1, 0], "
@@ -333,14 +336,19 @@ def test_crossing_a_trigger_plane_faster_than_the_reduced_set_allows_protective_
     crossing = float(np.gradient(pan, DT)[np.argmax(pan > _pan_for_y(0.25))])    # the swing's speed at the plane
     with start_emulator("127.0.0.176", safety=path) as emu:
         robot = connect(f"ur:{emu.host}", profile="ur5e")
+        receive = rtde_receive.RTDEReceiveInterface(emu.host)
+        dashboard = dashboard_client.DashboardClient(emu.host)
+        dashboard.connect()
         try:
             robot.move_to_start(*slow)
             assert emu.status()["limit_set"] == "normal"
             robot.play(*slow)
             assert emu.status()["limit_set"] == "reduced" and not emu.events("fault", "protective_stop")
+            assert _status(receive, dashboard) == (2, 2, "Safetystatus: REDUCED")      # as the controller shows it
             robot.move_to_start(*fast)                       # back to HOME, out of reduced mode (20 mm on)
             status = _settled(emu)                           # the reduced set's scaling made the arm lag the stream
             assert status["limit_set"] == "normal" and status["q"][0] == pytest.approx(ur5e.HOME[0], abs=1e-3)
+            _normal(receive, dashboard)
             with pytest.raises(ProtectiveStop):
                 robot.play(*fast)
             stop = _stop_event(emu, 0)
@@ -357,7 +365,10 @@ def test_crossing_a_trigger_plane_faster_than_the_reduced_set_allows_protective_
             assert 0.61 < 0.8 * crossing < w
             y = ur5e.fk(np.array(_settled(emu)["q"]))[1, 3]
             assert 0.25 < y < 0.25 + 0.03                    # stopped just past the plane
+            _protective(receive, dashboard)
         finally:
+            dashboard.disconnect()
+            receive.disconnect()
             robot.close()
 
 

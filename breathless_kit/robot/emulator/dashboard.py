@@ -66,5 +66,5 @@ def reply(controller: st.Controller, line: str) -> tuple[str, bool]:
         return f"Robotmode: {st.ROBOT_MODE_NAMES.get(c.robot_mode, 'RUNNING')}", True
     if low in ("safetystatus", "safetymode"):
         label = "Safetystatus" if low == "safetystatus" else "Safetymode"
-        return f"{label}: {st.SAFETY_NAMES.get(c.safety_mode, 'NORMAL')}", True
+        return f"{label}: {st.SAFETY_NAMES.get(c.shown_safety_mode, 'NORMAL')}", True
     return f"could not understand: '{req}'", True

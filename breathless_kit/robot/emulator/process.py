@@ -71,7 +71,8 @@ class EmulatorHandle:
         - ``reduced_input``: the configurable safety input wired to Reduced Mode goes high
           (``on=False``: low again): with ``--safety`` the emulator checks the configuration's
           reduced limit set from that moment (at once: the real controller's 500 ms grace is not
-          emulated) until it goes low or :meth:`clear`. RTDE's ``safety_mode`` still reads NORMAL.
+          emulated) until it goes low or :meth:`clear`. RTDE's ``safety_mode`` reads REDUCED (2, bit 1
+          of ``safety_status_bits``) meanwhile, the dashboard ``Safetystatus: REDUCED``.
         """
         if kind not in FAULTS:
             raise ValueError(f"unknown fault {kind!r}: use one of {', '.join(FAULTS)}")

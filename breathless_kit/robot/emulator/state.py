@@ -42,7 +42,7 @@ Every stop logs ``fault``/``protective_stop`` with ``reason`` and, for a configu
 ``limit``, ``value``, ``limit_value``, ``unit`` and ``limit_set`` (and ``name``/``point``/``joint``);
 RTDE then shows ``safety_mode`` and ``safety_status`` 3 (PROTECTIVE_STOP) with bit 2 of
 ``safety_status_bits``, the dashboard ``Safetystatus: PROTECTIVE_STOP``, until ``unlock
-protective stop``.
+protective stop``. While the reduced set is in force they show 2 (REDUCED), bit 1, ``REDUCED``.
 
 The watchdog, as ``../shared/docs/ur-controller-protocol.md`` ("Watchdog, and a client
 that vanishes") describes the controller: ``setWatchdog(f)`` (command 35, action
@@ -93,6 +93,7 @@ from ...arm.controller import (  # the controller's facts have one home; the emu
     SAFETY_MODE_NAMES as SAFETY_NAMES,
     SAFETY_MODE_NORMAL as NORMAL,
     SAFETY_MODE_PROTECTIVE_STOP as PROTECTIVE_STOP,
+    SAFETY_MODE_REDUCED as REDUCED,
     SAFETY_STATUS_BITS as SAFETY_BITS,
 )
 from . import motion
@@ -688,6 +689,12 @@ class Controller:
             self._check_safety()
 
     # ----- what RTDE sends --------------------------------------------------------------
+    @property
+    def shown_safety_mode(self) -> int:
+        """The safety mode the controller shows (RTDE, dashboard): REDUCED while the reduced limit set
+        is in force; otherwise the mode itself (``safety_mode`` stays NORMAL for what it allows)."""
+        return REDUCED if self.safety_mode == NORMAL and self.limit_set == "reduced" else self.safety_mode
+
     def snapshot(self) -> dict:
         """Output variables by RTDE name, each a tuple of its values."""
         key = self.q.tobytes()
@@ -705,12 +712,12 @@ class Controller:
             "actual_TCP_pose": pose, "target_TCP_pose": pose,
             "actual_TCP_force": force, "ft_raw_wrench": tuple(raw),
             "joint_temperatures": (32.0,) * 6, "actual_joint_voltage": (48.0,) * 6,
-            "robot_mode": (self.robot_mode,), "safety_mode": (self.safety_mode,),
-            "safety_status": (self.safety_mode,),
+            "robot_mode": (self.robot_mode,), "safety_mode": (self.shown_safety_mode,),
+            "safety_status": (self.shown_safety_mode,),
             "joint_mode": (253 if powered else 236,) * 6,
             "runtime_state": (self.runtime_state,),
             "robot_status_bits": ((1 if powered else 0) | (2 if playing else 0),),
-            "safety_status_bits": (SAFETY_BITS.get(self.safety_mode, 0),),
+            "safety_status_bits": (SAFETY_BITS.get(self.shown_safety_mode, 0),),
             "speed_scaling": (self.speed_scaling,), "target_speed_fraction": (1.0,),
             "actual_momentum": (self.momentum_measured if self.mode in ("move", "servo", "speed") else 0.0,),
             "actual_main_voltage": (48.0,), "actual_robot_voltage": (48.0 if powered else 0.0,),
