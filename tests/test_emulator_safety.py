@@ -392,3 +392,43 @@ def test_joint_ranges_are_read_in_degrees_and_a_wrong_one_is_named(tmp_path):
     for bad in ([[-30, 45]], [[-360, 360]] * 5 + [[45, -30]], [[-360, 360]] * 5 + [[-400, 0]], "wide"):
         with pytest.raises(UserError, match=r"safety\.joint_position: expected six \[min, max\] ranges in °"):
             parse_safety_config({**base, "joint_position": bad})
+
+
+def test_the_speed_slider_slows_a_movej_and_shows_as_target_speed_fraction():
+    """RTDEIO's setSpeedSlider(0.5): RTDE target_speed_fraction reads 0.5, speed_scaling (the
+    controller's own limiter) stays 1.0, and a moveJ of wrist_3 at 1 rad/s cruises at 0.5 rad/s."""
+    import rtde_control
+    import rtde_io
+    import rtde_receive
+
+    with start_emulator("127.0.0.177") as emu:
+        receive = rtde_receive.RTDEReceiveInterface(emu.host)
+        control = rtde_control.RTDEControlInterface(emu.host)
+        io = rtde_io.RTDEIOInterface(emu.host)
+        try:
+            assert receive.getTargetSpeedFraction() == 1.0
+            assert io.setSpeedSlider(0.5)
+            deadline = time.monotonic() + 2
+            while receive.getTargetSpeedFraction() != 0.5 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert receive.getTargetSpeedFraction() == 0.5
+            q = np.array(ur5e.HOME)
+            q[5] += 0.6
+            control.moveJ(q.tolist(), 1.0, 4.0, True)               # asynchronous: watch it move
+            speeds, scalings = [], []
+            deadline = time.monotonic() + 6
+            while time.monotonic() < deadline:
+                speeds.append(abs(receive.getActualQd()[5]))
+                scalings.append(receive.getSpeedScaling())
+                if abs(receive.getActualQ()[5] - q[5]) < 1e-6:
+                    break
+                time.sleep(0.01)
+            assert abs(receive.getActualQ()[5] - q[5]) < 1e-6     # it arrived
+            assert 0.45 < max(speeds) <= 0.5 + 1e-9                 # cruising at half the asked 1 rad/s
+            assert set(scalings) == {1.0}
+        finally:
+            io.setSpeedSlider(1.0)
+            io.disconnect()
+            control.stopScript()
+            control.disconnect()
+            receive.disconnect()

@@ -154,6 +154,8 @@ class Emulator:
                     c.in_int[int(name[19:])] = int(value)
                 elif name.startswith("input_double_register_"):
                     c.in_double[int(name[22:])] = float(value)
+            if values.get("speed_slider_mask") == 1 and "speed_slider_fraction" in values:
+                c.speed_slider = min(max(float(values["speed_slider_fraction"]), 0.0), 1.0)   # RTDEIO setSpeedSlider
             cmd_reg = f"input_int_register_{c.offset}"
             if cmd_reg not in values:
                 return

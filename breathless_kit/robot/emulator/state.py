@@ -38,6 +38,11 @@ controller's tolerance inside it):
   TCP is about to cross a plane). Moving back out from beyond a limit (after a recovery) is
   allowed. A plane or a cone is checked in moveJ, servoJ and speedJ, not in teach/force mode.
 
+The speed slider (``RTDEIOInterface.setSpeedSlider``; RTDE ``target_speed_fraction``, 1.0 until
+set) multiplies the nominal speeds before the controller's own scaling (``speed_scaling``, which
+it does not include): a moveJ's clock runs at the product; a servoJ stream lags (its servo pull
+makes up part of the slowing).
+
 Every stop logs ``fault``/``protective_stop`` with ``reason`` and, for a configured limit,
 ``limit``, ``value``, ``limit_value``, ``unit`` and ``limit_set`` (and ``name``/``point``/``joint``);
 RTDE then shows ``safety_mode`` and ``safety_status`` 3 (PROTECTIVE_STOP) with bit 2 of
@@ -164,6 +169,7 @@ class Controller:
         self.limit_set = "normal"   # the limit set in force: the reduced input or a trigger plane (_mode)
         self.reduced_input = False  # the configurable safety input wired to Reduced Mode (side channel)
         self.speed_scaling = 1.0    # < 1 while the stopping time/distance limits slow the arm
+        self.speed_slider = 1.0     # the pendant's speed slider (RTDE target_speed_fraction; RTDEIO setSpeedSlider)
         self.clock = clock or time.perf_counter   # the wall clock the safety checks measure against
         self._recent = [None] * (SAFETY_WINDOW + 1)       # (wall time, q) of the last periods
         self.momentum_measured = 0.0   # kg·m/s over the safety window (RTDE actual_momentum)
@@ -510,13 +516,23 @@ class Controller:
                          name=limit.name, point=limit.point, speed_scaling=self.speed_scaling)
 
     def _governed(self, qd) -> float | None:
-        """The speed scaling the controller applies to the period's nominal joint speeds ``qd``:
+        """The factor on the period's nominal joint speeds ``qd``: the speed slider (RTDE
+        ``target_speed_fraction``) times the controller's own scaling (``speed_scaling``, set here),
         the stopping limits' and the geometric limits' slow-down, and no sharper a slow-down than
         the arm can brake (the fastest joint loses at most ``PROTECTIVE_DECELERATION·DT`` per period);
         when the slow-down lifts, the scaling rises by no more than that either.
         Where even that leaves a protective stop longer than the stopping time or distance limit
         (the arm already faster than the limit set in force allows, e.g. just after a switch to the
         reduced set), a protective stop naming the limit, and None."""
+        slider = self.speed_slider
+        scale = self._limiter(qd * slider)
+        if scale is None:
+            return None
+        self.speed_scaling = scale
+        return slider * scale
+
+    def _limiter(self, qd) -> float | None:
+        """The controller's own scaling of ``qd`` (the slider's already applied): see :meth:`_governed`."""
         if self.safety is None:
             return 1.0
         approach = self._approach_scale(qd)
@@ -620,7 +636,6 @@ class Controller:
             scale = self._governed(self.move.at(self.move_t + dt)[1])
             if scale is None:
                 return
-            self.speed_scaling = scale
             self.move_t += dt * scale
             q, qd, _ = self.move.at(self.move_t)
             self.q_target = self.move.q1
@@ -647,7 +662,6 @@ class Controller:
             scale = self._governed(qd)
             if scale is None:
                 return
-            self.speed_scaling = scale
             self.qd = qd * scale
             self.q = self.q + self.qd * dt
         elif mode == "speed":
@@ -656,7 +670,6 @@ class Controller:
             scale = self._governed(qd)
             if scale is None:
                 return
-            self.speed_scaling = scale
             self.qd = qd * scale
             self.q = self.q + self.qd * dt
         elif mode == "stop":
@@ -718,7 +731,7 @@ class Controller:
             "runtime_state": (self.runtime_state,),
             "robot_status_bits": ((1 if powered else 0) | (2 if playing else 0),),
             "safety_status_bits": (SAFETY_BITS.get(self.shown_safety_mode, 0),),
-            "speed_scaling": (self.speed_scaling,), "target_speed_fraction": (1.0,),
+            "speed_scaling": (self.speed_scaling,), "target_speed_fraction": (self.speed_slider,),
             "actual_momentum": (self.momentum_measured if self.mode in ("move", "servo", "speed") else 0.0,),
             "actual_main_voltage": (48.0,), "actual_robot_voltage": (48.0 if powered else 0.0,),
             "actual_tool_accelerometer": (0.0, 0.0, 9.81),
