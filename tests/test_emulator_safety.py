@@ -432,3 +432,32 @@ def test_the_speed_slider_slows_a_movej_and_shows_as_target_speed_fraction():
             control.stopScript()
             control.disconnect()
             receive.disconnect()
+
+
+def test_the_emulators_jacobian_rates_agree_with_the_margins_and_dynamics_speeds():
+    """The emulator's per-period shortcut (Jacobians at one pose) against the vectorised margins
+    differenced along qd and against the Newton–Euler outward pass's point speeds, on random states."""
+    from breathless_kit.arm import dynamics
+    from breathless_kit.arm.safety_config import Plane, parse_safety_config
+    from breathless_kit.arm.safety_geometry import margins, point_speed, rates, watch
+
+    base = {"normal": {"power": 300, "momentum": 25, "stopping_time": 400, "stopping_distance": 500,
+                       "tool_speed": 1500, "tool_force": 150, "elbow_speed": 1500, "elbow_force": 150},
+            "tcp": [0.01, -0.02, 0.15], "tool_orientation": {"axis": [0.2, 0.1, -1], "angle": 40},
+            "joint_position": [[-360, 360]] * 2 + [[-150, 150]] + [[-360, 360]] * 3,
+            "planes": [{"name": "a", "point": [0.1, 0.2, 0.3], "normal": [1, -2, 0.5], "restrict": "tool_and_elbow"},
+                       {"name": "b", "point": [0, 0, 0.1], "normal": [0, 0, -1], "restrict": "tool"}]}
+    config = parse_safety_config(base)
+    assert isinstance(config.planes[0], Plane) and len(margins(np.zeros((1, 6)), config)) == 5
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        q, qd = rng.uniform(-np.pi, np.pi, 6), rng.uniform(-1, 1, 6)
+        w = watch(q, config.tcp)
+        h = 1e-7
+        ahead = margins(np.stack([q - qd * h, q + qd * h]), config)
+        for (limit, g, rate), (same, g2) in zip(rates(w, config, qd), margins(q[None], config)):
+            assert limit == same and g == pytest.approx(float(g2[0]), abs=1e-12)
+        for (limit, _, rate), (_, pair) in zip(rates(w, config, qd), ahead):
+            assert rate == pytest.approx((pair[1] - pair[0]) / (2 * h), rel=1e-5, abs=1e-6), limit
+        speeds = dynamics.point_speeds(q[None], qd[None], config.tcp)
+        assert point_speed(w, qd) == pytest.approx(max(float(v[0]) for v in speeds.values()), rel=1e-12)

@@ -7,10 +7,15 @@ TCP offset) and the elbow (the origin of DH frame 2, the elbow joint); the tool 
 A plane restricts the side where ``(x − point)·normal > 0``: the margin is ``−(x − point)·normal``
 (m). The cone's margin is its half-angle less the angle between the tool axis and the cone's
 axis (rad). A joint's margin is its distance to the nearer end of its configured range (rad).
-Margins are vectorised over samples: ``q`` (N, 6) rad → (N,) per limit.
+Margins are vectorised over samples: ``q`` (N, 6) rad → (N,) per limit. For one configuration,
+:func:`watch` also gives the watched points' Jacobians (3, 6) — every joint revolute, column
+``i`` is ``z_{i-1} × (p − o_{i-1})`` — so that :func:`rates` gives each margin's rate and
+:func:`point_speed` the fastest watched point's speed for any joint speeds at the cost of a
+matrix product (the emulator asks every 2 ms).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,4 +64,76 @@ def margins(q, config: SafetyConfig) -> list[tuple[GeometricLimit, np.ndarray]]:
         if lo > -2 * np.pi or hi < 2 * np.pi:
             out.append((GeometricLimit("joint_position", JOINT_NAMES[j], JOINT_NAMES[j], "rad"),
                         np.minimum(q[:, j] - lo, hi - q[:, j])))
+    return out
+
+
+def _cross(a, b):
+    """Row-wise cross product of (k, 3) arrays (numpy's ``cross`` costs more for small arrays)."""
+    return a[:, [1, 2, 0]] * b[:, [2, 0, 1]] - a[:, [2, 0, 1]] * b[:, [1, 2, 0]]
+
+
+@dataclass(frozen=True)
+class Watch:
+    """One configuration's watched geometry: ``tool``, ``elbow``, ``flange`` (3,) m, ``tool_axis`` (3,),
+    ``axes`` (6, 3) the joint axes ``z_0..z_5``, and the Jacobians (3, 6) m/rad of the three points."""
+
+    q: np.ndarray
+    tool: np.ndarray
+    elbow: np.ndarray
+    flange: np.ndarray
+    tool_axis: np.ndarray
+    axes: np.ndarray
+    j_tool: np.ndarray
+    j_elbow: np.ndarray
+    j_flange: np.ndarray
+
+
+def watch(q, tcp=(0.0, 0.0, 0.0)) -> Watch:
+    """The :class:`Watch` of one configuration ``q`` (6,) rad."""
+    q = np.asarray(q, dtype=float).reshape(6)
+    frames = dh_frames(q[None])
+    origins = np.array([[0.0, 0.0, 0.0]] + [f[0, :3, 3] for f in frames])          # o_0..o_6
+    axes = np.array([[0.0, 0.0, 1.0]] + [f[0, :3, 2] for f in frames[:5]])        # z_0..z_5
+    rot6 = frames[5][0, :3, :3]
+    tool = origins[6] + rot6 @ np.asarray(tcp, dtype=float)
+    j_tool = _cross(axes, tool - origins[:6]).T
+    j_flange = _cross(axes, origins[6] - origins[:6]).T
+    j_elbow = np.zeros((3, 6))
+    j_elbow[:, :2] = _cross(axes[:2], origins[2] - origins[:2]).T
+    return Watch(q, tool, origins[2], origins[6], rot6[:, 2], axes, j_tool, j_elbow, j_flange)
+
+
+def point_speed(w: Watch, qd) -> float:
+    """The fastest of the tool, flange and elbow (m/s) at joint speeds ``qd`` (6,)."""
+    qd = np.asarray(qd, dtype=float)
+    return float(max(np.linalg.norm(w.j_tool @ qd), np.linalg.norm(w.j_flange @ qd), np.linalg.norm(w.j_elbow @ qd)))
+
+
+def rates(w: Watch, config: SafetyConfig, qd) -> list[tuple[GeometricLimit, float, float]]:
+    """``(limit, margin, rate)`` for each geometric limit of :func:`margins` at ``w``'s configuration
+    (the same margins) with the margin's rate per second at joint speeds ``qd`` (6,) (< 0: heading
+    for the limit)."""
+    qd = np.asarray(qd, dtype=float)
+    out = []
+    for p in config.planes:
+        if p.restrict not in ("tool", "tool_and_elbow"):
+            continue
+        n, point = np.asarray(p.normal, dtype=float), np.asarray(p.point, dtype=float)
+        for who in ("tool", "elbow") if p.restrict == "tool_and_elbow" else ("tool",):
+            x, jac = (w.tool, w.j_tool) if who == "tool" else (w.elbow, w.j_elbow)
+            out.append((GeometricLimit("plane", p.name, who, "m"), -float((x - point) @ n), -float(n @ (jac @ qd))))
+    if config.tool_cone is not None:
+        axis, angle = config.tool_cone
+        axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+        c = float(np.clip(w.tool_axis @ axis, -1.0, 1.0))
+        omega = qd @ w.axes                                      # the tool's angular velocity
+        spin = np.cross(omega, w.tool_axis) @ axis               # d(cos θ)/dt
+        s = math.sqrt(max(1.0 - c * c, 0.0))
+        out.append((GeometricLimit("tool_orientation", "cone", "tool", "rad"), angle - math.acos(c),
+                    float(spin / s) if s > 1e-9 else 0.0))       # dθ/dt = −d(cos θ)/dt / sin θ; margin = angle − θ
+    for j, (lo, hi) in enumerate(config.joint_position):
+        if lo > -2 * np.pi or hi < 2 * np.pi:
+            low = w.q[j] - lo <= hi - w.q[j]
+            out.append((GeometricLimit("joint_position", JOINT_NAMES[j], JOINT_NAMES[j], "rad"),
+                        float(min(w.q[j] - lo, hi - w.q[j])), float(qd[j] if low else -qd[j])))
     return out

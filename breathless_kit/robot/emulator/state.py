@@ -174,6 +174,7 @@ class Controller:
         self._recent = [None] * (SAFETY_WINDOW + 1)       # (wall time, q) of the last periods
         self.momentum_measured = 0.0   # kg·m/s over the safety window (RTDE actual_momentum)
         self._geometric = False        # the configuration has planes, a tool cone or joint ranges
+        self._watch_key, self._watch_now = None, None
         if safety is not None:
             from ...arm.safety_geometry import margins
 
@@ -459,20 +460,20 @@ class Controller:
         watched point: tool, flange, elbow)."""
         if self.safety is None or not np.any(qd):
             return 1.0
-        from ...arm.dynamics import point_speeds
+        from ...arm.safety_geometry import point_speed
 
         lim = self.safety.limits(self.limit_set)
         w = float(np.abs(qd).max())
         scale = min(1.0, PROTECTIVE_DECELERATION * max(lim.stopping_time - self.dt, 0.0) / w)
-        v = max(float(s[0]) for s in point_speeds(self.q[None], qd[None], self.safety.tcp).values())
+        v = point_speed(self._watch(), qd)
         return max(min(scale, _braking_fit(v, lim.stopping_distance, w, self.dt)), 0.0)
 
     def _stopping(self, qd) -> tuple[float, float]:
         """``(time s, distance m)`` of a protective stop from ``qd`` (the model of :meth:`_stopping_scale`)."""
-        from ...arm.dynamics import point_speeds
+        from ...arm.safety_geometry import point_speed
 
         w = float(np.abs(qd).max())
-        v = max(float(s[0]) for s in point_speeds(self.q[None], qd[None], self.safety.tcp).values())
+        v = point_speed(self._watch(), qd)
         return self.dt + w / PROTECTIVE_DECELERATION, v * self.dt + v * w / (2 * PROTECTIVE_DECELERATION)
 
     def _approach_scale(self, qd) -> float | None:
@@ -483,20 +484,27 @@ class Controller:
         drives it on: a protective stop naming the limit, and None."""
         if not self._geometric or not np.any(qd):
             return 1.0
-        from ...arm.safety_geometry import margins
+        from ...arm.safety_geometry import rates
 
         w = float(np.abs(qd).max())
-        h = 1e-6 / w                                   # a 1 µrad step of the fastest joint along qd
         scale = 1.0
-        for limit, g in margins(np.stack([self.q, self.q + qd * h]), self.safety):
-            rate = (g[1] - g[0]) / h                   # margin per second along qd; < 0: heading for it
+        for limit, g, rate in rates(self._watch(), self.safety, qd):   # rate < 0: heading for it
             if rate >= 0:
                 continue
-            if g[0] <= LIMIT_REACHED[limit.unit]:
-                self._geometric_stop(limit, float(g[0]), -rate)
+            if g <= LIMIT_REACHED[limit.unit]:
+                self._geometric_stop(limit, g, -rate)
                 return None
-            scale = min(scale, _braking_fit(-rate, float(g[0]), w, self.dt))
+            scale = min(scale, _braking_fit(-rate, g, w, self.dt))
         return scale
+
+    def _watch(self):
+        """The watched points and their Jacobians at the arm's pose (computed once per pose)."""
+        from ...arm.safety_geometry import watch
+
+        key = self.q.tobytes()
+        if self._watch_key != key:
+            self._watch_key, self._watch_now = key, watch(self.q, self.safety.tcp)
+        return self._watch_now
 
     def _geometric_stop(self, limit, margin: float, rate: float):
         where = "beyond" if margin < 0 else "at" if margin == 0 else "short of"
