@@ -1,7 +1,7 @@
 """The emulated controller's period with a safety configuration enforced.
 
 One in-process :class:`~breathless_kit.robot.emulator.state.Controller` servoing a shoulder_pan
-swing, stepped as fast as it goes: without a configuration (the baseline, measured in the same
+swing, stepped as fast as it goes (CPU time per period): without a configuration (the baseline, measured in the same
 run), with the kit's ``stage`` configuration (momentum, power, speeds, torques, the stopping
 limits' scaling) and with ``stage`` plus two planes, a tool cone and a joint range (the
 geometric limits' slow-down). Figures: µs per period, the ratio against the baseline and the
@@ -23,10 +23,12 @@ from breathless_kit.robot.emulator.state import Controller
 
 
 def _per_step(safety, n):
-    c = Controller(safety=safety, ft_noise=0.0)
+    box = {}
+    c = Controller(safety=safety, ft_noise=0.0, clock=lambda: box["c"].time)   # stepped faster than real time:
+    box["c"] = c                                                                # its speeds measured on its own clock
     c.mode, c.servo["q"] = "servo", c.q.copy()
     q0 = np.array(ur5e.HOME)
-    t0 = time.perf_counter()
+    t0 = time.process_time()            # CPU time: the other processes on a busy machine do not count
     for i in range(n):
         q = q0.copy()
         q[0] += 0.3 * math.sin(2 * math.pi * i / n)
@@ -34,7 +36,7 @@ def _per_step(safety, n):
         s["ff"], s["fresh"], s["q"] = (q - s["q"]) / DT, True, q
         c.step()
     assert c.safety_mode == 1, "the benchmark's swing must not protective-stop"
-    return (time.perf_counter() - t0) / n
+    return (time.process_time() - t0) / n
 
 
 def run():

@@ -75,6 +75,14 @@ class ArmMotion:
     origin_v: np.ndarray
 
 
+def _cross(a, b):
+    """Cross product over the last axis (3), broadcasting: numpy's own ``cross`` spends most of its
+    time moving axes on the small arrays of one sample (the emulator asks every period)."""
+    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
+    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
+
+
 def _as(x, n):
     x = np.asarray(x, dtype=float)
     return np.broadcast_to(x.reshape(-1, 6), (n, 6)) if x.size else np.zeros((n, 6))
@@ -108,14 +116,14 @@ def arm_motion(q, qd, qdd=None, payload: Payload = Payload(), gravity: float = G
     com = origin[:, 1:] + np.einsum("nkij,kj->nki", rot, com_local)
     omega = np.cumsum(qd[:, :, None] * axis, axis=1)
     w_prev = np.concatenate([np.zeros((n, 1, 3)), omega[:, :-1]], axis=1)
-    alpha = np.cumsum(qdd[:, :, None] * axis + np.cross(w_prev, qd[:, :, None] * axis), axis=1)
+    alpha = np.cumsum(qdd[:, :, None] * axis + _cross(w_prev, qd[:, :, None] * axis), axis=1)
     step = origin[:, 1:] - origin[:, :-1]                                  # o_i − o_{i-1}
-    ov = np.cumsum(np.cross(omega, step), axis=1)                          # velocity of o_i
-    oa = np.cumsum(np.cross(alpha, step) + np.cross(omega, np.cross(omega, step)), axis=1)
+    ov = np.cumsum(_cross(omega, step), axis=1)                          # velocity of o_i
+    oa = np.cumsum(_cross(alpha, step) + _cross(omega, _cross(omega, step)), axis=1)
     oa = oa + np.array([0.0, 0.0, gravity])
     r = com - origin[:, 1:]
-    com_v = ov + np.cross(omega, r)
-    com_a = oa + np.cross(alpha, r) + np.cross(omega, np.cross(omega, r))
+    com_v = ov + _cross(omega, r)
+    com_a = oa + _cross(alpha, r) + _cross(omega, _cross(omega, r))
     origin_v = np.concatenate([np.zeros((n, 1, 3)), ov], axis=1)
     return ArmMotion(origin, axis, omega, alpha, com, com_v, com_a, mass, rot, origin_v)
 
@@ -131,14 +139,14 @@ def inverse_dynamics(q, qd, qdd, payload: Payload = Payload(), inertia=None, gra
 
 def _torques(m: ArmMotion, inertia=None) -> np.ndarray:
     force = m.mass[None, :, None] * m.com_a                                # (N, 6, 3)
-    moment = np.cross(m.com, force)                                        # about the base origin
+    moment = _cross(m.com, force)                                        # about the base origin
     if inertia is not None:
         inertia_b = np.einsum("nkij,kjl,nkml->nkim", m.rot, np.asarray(inertia, dtype=float), m.rot)
         iw = np.einsum("nkij,nkj->nki", inertia_b, m.omega)
-        moment = moment + np.einsum("nkij,nkj->nki", inertia_b, m.alpha) + np.cross(m.omega, iw)
+        moment = moment + np.einsum("nkij,nkj->nki", inertia_b, m.alpha) + _cross(m.omega, iw)
     total_f = np.cumsum(force[:, ::-1], axis=1)[:, ::-1]                   # Σ_{j≥i}
     total_m = np.cumsum(moment[:, ::-1], axis=1)[:, ::-1]
-    about_joint = total_m - np.cross(m.origin[:, :-1], total_f)            # moment about o_{i-1}
+    about_joint = total_m - _cross(m.origin[:, :-1], total_f)            # moment about o_{i-1}
     return np.einsum("nki,nki->nk", about_joint, m.axis)
 
 
@@ -180,6 +188,6 @@ def measures(q, qd, qdd, payload: Payload = Payload(), tcp=(0.0, 0.0, 0.0)) -> d
 
 def _speeds(m: ArmMotion, tcp) -> dict:
     r = np.einsum("nij,j->ni", m.rot[:, 5], np.asarray(tcp, dtype=float))
-    tool_v = m.origin_v[:, 6] + np.cross(m.omega[:, 5], r)
+    tool_v = m.origin_v[:, 6] + _cross(m.omega[:, 5], r)
     return {"tool": np.linalg.norm(tool_v, axis=1), "flange": np.linalg.norm(m.origin_v[:, 6], axis=1),
             "elbow": np.linalg.norm(m.origin_v[:, 2], axis=1)}
