@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .safety_config import SafetyConfig
-from .ur5e import JOINT_NAMES, dh_frames
+from .ur5e import DH_A, DH_ALPHA, DH_D, JOINT_NAMES, dh_frames
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,30 @@ def margins(q, config: SafetyConfig) -> list[tuple[GeometricLimit, np.ndarray]]:
     return out
 
 
+def _chain(q):
+    """UR's DH chain for one pose in plain floats (numpy's per-call overhead dominates a single
+    chain): the origins o_0..o_6 (7, 3), the axes z_0..z_5 (6, 3) and tool0's rotation (3, 3) —
+    the frames of :func:`breathless_kit.arm.ur5e.dh_frames`."""
+    r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    p = [0.0, 0.0, 0.0]
+    origins, axes = [tuple(p)], [(0.0, 0.0, 1.0)]
+    for qi, ca, sa, a, d in zip(q.tolist(), _CA, _SA, _A, _D):
+        c, s = math.cos(qi), math.sin(qi)
+        tx, ty = a * c, a * s            # A = Rz(θ) Tz(d) Tx(a) Rx(α)
+        p = [p[k] + r[3 * k] * tx + r[3 * k + 1] * ty + r[3 * k + 2] * d for k in range(3)]
+        a01, a02, a11, a12 = -s * ca, s * sa, c * ca, -c * sa
+        r = [v for k in range(3) for v in (r[3 * k] * c + r[3 * k + 1] * s,
+                                           r[3 * k] * a01 + r[3 * k + 1] * a11 + r[3 * k + 2] * sa,
+                                           r[3 * k] * a02 + r[3 * k + 1] * a12 + r[3 * k + 2] * ca)]
+        origins.append(tuple(p))
+        axes.append((r[2], r[5], r[8]))
+    return np.array(origins), np.array(axes[:6]), np.array(r).reshape(3, 3)
+
+
+_CA, _SA = [math.cos(x) for x in DH_ALPHA], [math.sin(x) for x in DH_ALPHA]
+_A, _D = [float(x) for x in DH_A], [float(x) for x in DH_D]
+
+
 def _cross(a, b):
     """Row-wise cross product of (k, 3) arrays (numpy's ``cross`` costs more for small arrays)."""
     return a[:, [1, 2, 0]] * b[:, [2, 0, 1]] - a[:, [2, 0, 1]] * b[:, [1, 2, 0]]
@@ -91,10 +115,7 @@ class Watch:
 def watch(q, tcp=(0.0, 0.0, 0.0)) -> Watch:
     """The :class:`Watch` of one configuration ``q`` (6,) rad."""
     q = np.asarray(q, dtype=float).reshape(6)
-    frames = dh_frames(q[None])
-    origins = np.array([[0.0, 0.0, 0.0]] + [f[0, :3, 3] for f in frames])          # o_0..o_6
-    axes = np.array([[0.0, 0.0, 1.0]] + [f[0, :3, 2] for f in frames[:5]])        # z_0..z_5
-    rot6 = frames[5][0, :3, :3]
+    origins, axes, rot6 = _chain(q)
     tool = origins[6] + rot6 @ np.asarray(tcp, dtype=float)
     j_tool = _cross(axes, tool - origins[:6]).T
     j_flange = _cross(axes, origins[6] - origins[:6]).T

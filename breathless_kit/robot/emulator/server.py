@@ -113,9 +113,11 @@ class Emulator:
             delay = deadline - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
-            elif delay < -10 * period:
-                self.overruns += 1
-                deadline = time.perf_counter()
+            else:
+                time.sleep(0)      # catching up: let the connections' threads in between the steps (the GIL)
+                if delay < -10 * period:
+                    self.overruns += 1
+                    deadline = time.perf_counter()
             with c.lock:
                 try:
                     c.step()

@@ -18,8 +18,9 @@ enforces the limit set in force (normal, or reduced past a trigger plane or on t
 input: :meth:`Controller._mode`), the limit itself being the trip point (the kit keeps the
 controller's tolerance inside it):
 
-- measured over :data:`SAFETY_WINDOW` periods of the wall clock: momentum, power, tool and elbow
-  speed, each joint's speed and torque (rated) — beyond: a protective stop;
+- measured over :data:`SAFETY_WINDOW` periods of the wall clock, every :data:`SAFETY_EVERY`
+  periods: momentum, power, tool and elbow speed, each joint's speed and torque (rated) — beyond:
+  a protective stop;
 - the speed scaling (RTDE ``speed_scaling``) for the stopping time and distance, applied to
   moveJ (its clock slows), servoJ and speedJ alike: the largest factor with which a protective
   stop (react for one period, then every joint slowing in proportion at
@@ -107,6 +108,11 @@ from .script import REALTIME, STOP_SCRIPT, Program, command_name, decode_args
 N_REGISTERS = 48
 SAFETY_WINDOW = 10
 """Periods (20 ms of the wall clock) over which the emulated safety system measures speeds."""
+SAFETY_EVERY = 5
+"""Periods between two of those measurements (10 ms: every period lies in two windows). The
+Newton–Euler pass behind them is most of a period's work; measured every period, a busy machine's
+emulator fell behind real time and starved its own input thread (a watchdog stop the client did
+not cause)."""
 
 LIMIT_REACHED = {"m": 0.001, "rad": math.radians(0.1)}
 """How close (m; rad for the tool cone and the joint ranges) the slowed arm may come to a geometric
@@ -595,7 +601,8 @@ class Controller:
         no speed the arm had."""
         now = self.clock()
         self._recent = self._recent[1:] + [(now, self.q.copy())]
-        if self.safety is None or self.mode not in ("move", "servo", "speed") or self._recent[0] is None:
+        if (self.safety is None or self.mode not in ("move", "servo", "speed") or self._recent[0] is None
+                or self.ticks % SAFETY_EVERY):
             return True
         (t0, q0), (tm, qm), (t1, q1) = self._recent[0], self._recent[SAFETY_WINDOW // 2], self._recent[-1]
         if t1 - t0 <= 0 or tm - t0 <= 0 or t1 - tm <= 0:
