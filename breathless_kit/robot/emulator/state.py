@@ -177,7 +177,7 @@ class Controller:
         self.speed_scaling = 1.0    # < 1 while the stopping time/distance limits slow the arm
         self.speed_slider = 1.0     # the pendant's speed slider (RTDE target_speed_fraction; RTDEIO setSpeedSlider)
         self.clock = clock or time.perf_counter   # the wall clock the safety checks measure against
-        self._recent = [None] * (SAFETY_WINDOW + 1)       # (wall time, q) of the last periods
+        self._recent = [None] * (SAFETY_WINDOW + 1)       # (wall time, controller time, q) of the last periods
         self.momentum_measured = 0.0   # kg·m/s over the safety window (RTDE actual_momentum)
         self._geometric = False        # the configuration has planes, a tool cone or joint ranges
         self._watch_key, self._watch_now = None, None
@@ -598,14 +598,19 @@ class Controller:
         Like the real safety system, it measures the arm against real time over a short detection
         window (:data:`SAFETY_WINDOW` periods of the wall clock, ``clock``): the emulator's loop may
         lose periods on a busy machine, and the arm's speed in its own lagging time would then be
-        no speed the arm had."""
+        no speed the arm had. Each half of the window takes the longer of its wall-clock and
+        controller-clock spans: when the loop catches up on lost periods in a burst, the wall clock's
+        span is the short one."""
         now = self.clock()
-        self._recent = self._recent[1:] + [(now, self.q.copy())]
+        self._recent = self._recent[1:] + [(now, self.time, self.q.copy())]
         if (self.safety is None or self.mode not in ("move", "servo", "speed") or self._recent[0] is None
                 or self.ticks % SAFETY_EVERY):
             return True
-        (t0, q0), (tm, qm), (t1, q1) = self._recent[0], self._recent[SAFETY_WINDOW // 2], self._recent[-1]
-        if t1 - t0 <= 0 or tm - t0 <= 0 or t1 - tm <= 0:
+        (w0, c0, q0), (wm, cm, qm), (w1, c1, q1) = self._recent[0], self._recent[SAFETY_WINDOW // 2], self._recent[-1]
+        # the longer of the two clocks' spans: a loop that lost periods (the controller's clock slow)
+        # or one catching up on them (a burst of periods in little wall time) overstates no speed
+        t0, tm, t1 = 0.0, max(wm - w0, cm - c0), max(wm - w0, cm - c0) + max(w1 - wm, c1 - cm)
+        if tm <= 0 or t1 - tm <= 0:
             return True
         qd = ((q1 - q0) / (t1 - t0))[None]
         qdd = (((q1 - qm) / (t1 - tm) - (qm - q0) / (tm - t0)) / ((t1 - t0) / 2))[None]
