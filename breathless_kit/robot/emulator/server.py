@@ -113,11 +113,9 @@ class Emulator:
             delay = deadline - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
-            else:
-                time.sleep(0)      # catching up: let the connections' threads in between the steps (the GIL)
-                if delay < -10 * period:
-                    self.overruns += 1
-                    deadline = time.perf_counter()
+            elif delay < -10 * period:
+                self.overruns += 1
+                deadline = time.perf_counter()
             with c.lock:
                 try:
                     c.step()

@@ -110,9 +110,8 @@ SAFETY_WINDOW = 10
 """Periods (20 ms of the wall clock) over which the emulated safety system measures speeds."""
 SAFETY_EVERY = 5
 """Periods between two of those measurements (10 ms: every period lies in two windows). The
-Newton–Euler pass behind them is most of a period's work; measured every period, a busy machine's
-emulator fell behind real time and starved its own input thread (a watchdog stop the client did
-not cause)."""
+Newton–Euler pass behind them is most of a period's work (``benchmarks/bench_emulator_safety.py``):
+measured every period, a configured emulator on a busy machine used more than its period."""
 
 LIMIT_REACHED = {"m": 0.001, "rad": math.radians(0.1)}
 """How close (m; rad for the tool cone and the joint ranges) the slowed arm may come to a geometric
