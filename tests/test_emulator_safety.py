@@ -185,7 +185,7 @@ def test_a_servoj_stream_that_crosses_a_tool_plane_is_slowed_then_protective_sto
     y_wall = 0.25
     path = _config(tmp_path, "wall", "  planes:\n    - {name: wall, point: [0, %g, 0], normal: [0, 1, 0], restrict: tool}"
                    % y_wall)
-    short = _between(ur5e.HOME[0], _pan_for_y(y_wall - 0.05))
+    short = _between(ur5e.HOME[0], _pan_for_y(y_wall - 0.05), seconds=1.2)
     cross = _between(short[1][-1, 0], _pan_for_y(y_wall + 0.05), seconds=0.5)
     assert ur5e.fk(short[1][-1])[1, 3] == pytest.approx(y_wall - 0.05, abs=1e-9)   # the hand geometry holds
     with start_emulator("127.0.0.174", safety=path) as emu:
@@ -322,8 +322,8 @@ def test_moveJ_into_the_elbow_plane_the_tool_cone_and_a_joint_range_protective_s
 
 def test_crossing_a_trigger_plane_faster_than_the_reduced_set_allows_protective_stops(tmp_path):
     """A trigger_reduced plane at y = 0.25 m and a reduced stopping distance of 4 mm: the reduced set
-    applies the moment the TCP crosses. A slow swing across it (0.2 rad/s there: a stop takes
-    0.6 mm) plays on in reduced mode; a fast one (about 0.9 rad/s there: 8 mm) cannot be braked
+    applies the moment the TCP crosses. A slow swing across it (0.35 rad/s there: a stop takes
+    1.4 mm) plays on in reduced mode; a fast one (about 0.9 rad/s there: 8 mm) cannot be braked
     within the reduced limit in time — the controller stops it, naming the stopping distance and
     the reduced set, just past the plane. In reduced mode RTDE and the dashboard show REDUCED."""
     import dashboard_client
@@ -333,7 +333,7 @@ def test_crossing_a_trigger_plane_faster_than_the_reduced_set_allows_protective_
 
     path = _config(tmp_path, "trigger", "  planes:\n    - {name: dancer, point: [0, 0.25, 0], normal: [0, 1, 0], "
                    "restrict: trigger_reduced}", reduced_stop=4)
-    slow = _between(ur5e.HOME[0], _pan_for_y(0.30), seconds=4.0)
+    slow = _between(ur5e.HOME[0], _pan_for_y(0.30), seconds=2.5)
     fast = _between(ur5e.HOME[0], _pan_for_y(0.30), seconds=1.0)
     pan = fast[1][:, 0]
     crossing = float(np.gradient(pan, DT)[np.argmax(pan > _pan_for_y(0.25))])    # the swing's speed at the plane
