@@ -18,8 +18,8 @@ enforces the limit set in force (normal, or reduced past a trigger plane or on t
 input: :meth:`Controller._mode`), the limit itself being the trip point (the kit keeps the
 controller's tolerance inside it):
 
-- measured over :data:`SAFETY_WINDOW` periods of the wall clock, every :data:`SAFETY_EVERY`
-  periods: momentum, power, tool and elbow speed, each joint's speed and torque (rated) — beyond:
+- measured over :data:`SAFETY_WINDOW` periods (the wall clock's span, or the controller clock's
+  when the loop catches up on lost periods), every :data:`SAFETY_EVERY` periods: momentum, power, tool and elbow speed, each joint's speed and torque (rated) — beyond:
   a protective stop;
 - the speed scaling (RTDE ``speed_scaling``) for the stopping time and distance, applied to
   moveJ (its clock slows), servoJ and speedJ alike: the largest factor with which a protective
