@@ -187,6 +187,15 @@ _PANEL = "(() => { const w = window.jupyterapp && window.jupyterapp.shell.curren
          "return (w && w.content && w.sessionContext) ? w : null; })()"
 
 
+# JavaScript that scrolls an element into view (the least scroll that shows it, as a person
+# scrolls) and resolves once the browser has rendered it there (content-visibility lets it skip
+# cells off screen until a frame finds them on screen; a hidden element resolves after 30 frames).
+_SCROLL_TO = """el => new Promise(done => { let frames = 0; el.scrollIntoView({block: 'nearest'});
+  const check = () => (el.checkVisibility({contentVisibilityAuto: true}) || ++frames > 30)
+    ? requestAnimationFrame(() => done()) : requestAnimationFrame(check);
+  requestAnimationFrame(check); })"""
+
+
 class NotebookPage:
     """One notebook open in JupyterLab in Chromium."""
 
@@ -284,9 +293,19 @@ class NotebookPage:
         return self.scope().locator(".jp-Notebook .jp-Cell").nth(index)
 
     def output_text(self, index: int) -> str:
-        """What a person sees in cell ``index``'s output area (widgets included), as text."""
+        """What a person sees in cell ``index``'s output area (widgets included), as text.
+
+        The output is scrolled into view first, as a person scrolls to it: in JupyterLab's
+        default windowing mode (``contentVisibility``) a cell off screen is not rendered
+        (``content-visibility: auto``), so its ``innerText`` is empty although its outputs are
+        there. The text is read once the browser has laid the cell out on screen.
+        """
         area = self.cell(index).locator(".jp-Cell-outputArea")
-        return area.first.inner_text() if area.count() else ""
+        if not area.count():
+            return ""
+        area = area.first
+        area.evaluate(_SCROLL_TO)
+        return area.inner_text()
 
     def wait_for_text(self, index: int, text: str, timeout: float = 30.0) -> str:
         """Wait until cell ``index``'s output shows ``text``; returns the whole output text."""
