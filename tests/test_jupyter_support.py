@@ -45,3 +45,27 @@ def test_toolbar_interrupt_stops_a_busy_cell(jupyterlab):
         assert "woken up" not in nb.output_text(0)
     finally:
         nb.close()
+
+
+def test_an_output_scrolled_out_of_view_is_read_as_a_person_sees_it(jupyterlab):
+    """JupyterLab's default windowing (``contentVisibility``) does not render cells off screen: their
+    ``innerText`` is empty. ``output_text`` scrolls to the output first, as a person does."""
+    path = jupyterlab.write_notebook("scratch/long.ipynb", ["print('top of the notebook')"] + [
+        f"print('\\n'.join('filler {k} line %d' % n for n in range(60)))" for k in range(4)])
+    nb = jupyterlab.open(path)
+    try:
+        nb.run_all()
+        nb.wait_idle()
+        nb.cell(4).evaluate("el => el.scrollIntoView({block: 'end'})")   # a person reads the last output
+        assert "filler 3 line 59" in nb.output_text(4)
+        mode = nb.js("(p) => p.content.notebookConfig.windowingMode")
+        top = nb.cell(0).locator(".jp-Cell-outputArea").first
+        if mode == "contentVisibility":                 # what the harness works around: unrendered text
+            nb.page.wait_for_function("el => !el.checkVisibility({contentVisibilityAuto: true})",
+                                      arg=top.element_handle(), timeout=10000)
+            assert top.inner_text() == ""
+            assert "top of the notebook" in top.text_content()   # the output is there, not shown
+        assert nb.output_text(0).strip() == "top of the notebook"
+        assert top.is_visible() and top.bounding_box()["y"] >= 0   # scrolled to, on screen
+    finally:
+        nb.close()
