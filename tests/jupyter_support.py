@@ -189,11 +189,12 @@ _PANEL = "(() => { const w = window.jupyterapp && window.jupyterapp.shell.curren
 
 # JavaScript that scrolls an element into view (the least scroll that shows it, as a person
 # scrolls) and resolves once the browser has rendered it there (content-visibility lets it skip
-# cells off screen until a frame finds them on screen; a hidden element resolves after 30 frames).
+# cells off screen until a frame finds them on screen; a hidden element resolves after 30 frames,
+# and a page that draws no frames, in background, after 2 s).
 _SCROLL_TO = """el => new Promise(done => { let frames = 0; el.scrollIntoView({block: 'nearest'});
   const check = () => (el.checkVisibility({contentVisibilityAuto: true}) || ++frames > 30)
     ? requestAnimationFrame(() => done()) : requestAnimationFrame(check);
-  requestAnimationFrame(check); })"""
+  requestAnimationFrame(check); setTimeout(done, 2000); })"""
 
 
 class NotebookPage:
