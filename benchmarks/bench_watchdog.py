@@ -6,11 +6,17 @@
   ≤ 20 ms; the watchdog stops the program at 100 ms), as a fraction of the watchdog period;
 - stream periods: the driver's servoJ stream against a bare ``initPeriod``/``waitPeriod`` loop
   measured in the same run, under the same load and at the same scheduling as the driver (a
-  process of its own raised like it: :mod:`breathless_kit.robot.realtime`); goal p99 ≤ 1.05 × bare.
+  process of its own raised like it — the process at ``DRIVER_PRIORITY``, ur_rtde's threads at
+  ``RECEIVE_PRIORITY``, the loop at ``STREAM_PRIORITY``: :mod:`breathless_kit.robot.realtime`),
+  both stamped with ``perf_counter`` right after ``initPeriod``; goal p99 ≤ 1.05 × bare. Printed
+  with it: where the stream's periods went (:func:`breathless_kit.robot.ur.period_profile`: the
+  servoJ call, the driver's sample hook, the governor's and the state check's periods, and the
+  wake-up after the deadline — the only part a bare loop has).
 """
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -26,15 +32,17 @@ import json, sys, time
 import numpy as np
 import rtde_control
 from breathless_kit.robot.base import period_stats
-from breathless_kit.robot.realtime import DRIVER_PRIORITY, make_realtime
+from breathless_kit.robot.realtime import DRIVER_PRIORITY, RECEIVE_PRIORITY, make_realtime, raise_native_threads, streaming
 how = make_realtime(DRIVER_PRIORITY)
 c = rtde_control.RTDEControlInterface(sys.argv[1], 500.0)
+raise_native_threads(RECEIVE_PRIORITY)
 n = int(float(sys.argv[2]) * 500)
 stamps = np.empty(n)
-for k in range(n):
-    start = c.initPeriod()
-    stamps[k] = time.perf_counter()
-    c.waitPeriod(start)
+with streaming():
+    for k in range(n):
+        start = c.initPeriod()
+        stamps[k] = time.perf_counter()
+        c.waitPeriod(start)
 c.stopScript()
 c.disconnect()
 figures, misses = period_stats(np.diff(stamps))
@@ -61,6 +69,7 @@ def run():
     from breathless_kit.arm.controller import WATCHDOG_HZ
     from breathless_kit.robot.emulator.process import start_emulator
 
+    print(f"   load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
     seconds = shorten(20.0, 4.0)
     t, q = load_motif("motifs/stirring.yaml").sample(500)
     keep = t <= seconds
@@ -87,6 +96,9 @@ def run():
     print(f"   stream:      p50 {p['p50']:.3f} ms  p99 {p['p99']:.3f} ms  max {p['max']:.3f} ms  "
           f"misses {stats.deadline_misses}")
     ratio = p["p99"] / b["p99"]
+    for name, f in (stats.profile_ms or {}).items():
+        print(f"   stream {name:9s} p50 {f['p50']:.3f} ms  p99 {f['p99']:.3f} ms  max {f['max']:.3f} ms  "
+              f"({f['n']} periods)")
     print(f"   ratio stream/bare: p99 {ratio:.3f} (goal ≤ 1.05 {'ok' if ratio <= 1.05 else 'MISSED'})  "
           f"max {p['max'] / b['max']:.3f}; samples {stats.samples_sent} of {t.size}")
     assert np.isfinite(ratio)

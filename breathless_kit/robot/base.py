@@ -249,12 +249,16 @@ class StreamStats:
     max_tracking_error_rad: float = 0.0
     stopped_early: bool = False
     q_sent: np.ndarray | None = field(default=None, repr=False)
+    profile_ms: dict | None = field(default=None, repr=False)
+    """Where the periods went (a backend that streams one sample a period: the UR's
+    :func:`~breathless_kit.robot.ur.period_profile`): per part p50/p99/max (ms) and count."""
 
     def to_dict(self) -> dict:
-        """The stats JSON of ``breathless play --stats`` (without the arrays)."""
+        """The stats JSON of ``breathless play --stats`` (without the arrays and the profile)."""
         d = asdict(self)
         d.pop("q_sent")
         d.pop("stopped_early")
+        d.pop("profile_ms")
         return d
 
 
@@ -368,6 +372,8 @@ class Robot:
         process puts one in shared memory here, so its parent's request reaches the stream at once)."""
         self.hold_latency_s = None
         """Seconds from the last :meth:`request_stop` to the first sample of its ramp (None: no ramp)."""
+        self.tap_waited_s = 0.0
+        """How long the last :meth:`wait_for_tap` waited (s of controller time), tap or not."""
 
     # -- the command history and the governor (owned here, for every backend) ---------------
     def _remember(self, sent):
@@ -464,9 +470,11 @@ class Robot:
 
     def wait_for_tap(self, threshold: float = 20.0, window: int = 10, timeout: float | None = None):
         """Zero the sensor, baseline, then wait for a push: the :class:`TapEvent`, or None (no tap
-        before ``timeout``, or :meth:`request_stop`). The forces watched are kept in ``robot.tap_trace``."""
+        before ``timeout``, or :meth:`request_stop`). The forces watched are kept in ``robot.tap_trace``
+        (the newest :data:`~.tap.TRACE_S` seconds), how long it waited in ``robot.tap_waited_s`` (s)."""
         watch = self.watch_tap(threshold, window, timeout)
         self.tap_trace = watch.trace if watch.trace is not None else (np.zeros(0), np.zeros((0, 3)))
+        self.tap_waited_s = watch.waited_s
         return watch if watch.tapped else None
 
     def watch_tap(self, threshold: float = 20.0, window: int = 10, timeout: float | None = None) -> TapEvent:

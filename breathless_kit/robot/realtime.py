@@ -14,10 +14,16 @@ A whole process, not a single thread, is raised: Python threads share one interp
 (the GIL), and a real-time thread waiting for a lock held by an ordinary thread that a busy
 machine has preempted waits with it (priority inversion). With every thread of the process
 at the same real-time priority, the holder is never preempted by ordinary work and hands
-the lock over within the interpreter's switch interval (:data:`SWITCH_S`).
+the lock over within the interpreter's switch interval (:data:`SWITCH_S`). ur_rtde's own receive
+threads run one step higher (:data:`RECEIVE_PRIORITY`), and the thread streaming servoJ higher
+still while it streams (:data:`STREAM_PRIORITY`, :func:`streaming`): a thread that spins in
+ur_rtde for fresh data is always below the threads that bring it, and the 500 Hz loop, which never
+spins there, is woken at its deadline ahead of their polling. What the stream can still wait for is
+the GIL held by the watchdog's feeder (a few microseconds of bytecode per wake-up, every 3–5 ms).
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 
@@ -27,6 +33,13 @@ RECEIVE_PRIORITY = 25
 """ur_rtde's own (C++) threads in a real-time driver: above the driver's Python threads, which may
 spin inside ur_rtde waiting for the data those threads bring (``sendCommand`` polls the script's
 status without sleeping; threads of one ``SCHED_FIFO`` priority never preempt each other)."""
+STREAM_PRIORITY = 26
+"""The thread streaming servoJ, while it streams: above ur_rtde's receive threads (:data:`RECEIVE_PRIORITY`).
+Those threads poll their sockets every 0.1 ms (10,000 wake-ups a second each); below them the stream's
+wake-up at each period's deadline waited behind theirs — p50 +20 µs and p99 +5–8 % against a bare loop
+on two cores. A stream never waits on them (``servoJ`` is a real-time command: ur_rtde sends it without
+polling the script's status), so above them it cannot starve them; every other call (a command that
+waits for the script's status) runs at :data:`DRIVER_PRIORITY` again (:func:`streaming`)."""
 EMULATOR_PRIORITY = 30
 """The emulated controller runs above its client, as a real controller does not share the laptop."""
 BOOT_PRIORITY = 1
@@ -50,6 +63,28 @@ def make_realtime(priority: int) -> str:
         return (f"normal priority: real-time scheduling refused ({reason}); a loaded machine can delay this "
                 "process (run as root or grant CAP_SYS_NICE)")
     return f"real-time priority (SCHED_FIFO {int(priority)})"
+
+
+@contextlib.contextmanager
+def streaming():
+    """Run the block (a servoJ loop) at :data:`STREAM_PRIORITY` in a real-time process, then at the
+    thread's priority before it; nothing in an ordinary process. Only the calling thread is raised."""
+    try:
+        before = os.sched_getparam(0).sched_priority if is_realtime() else None
+    except OSError:
+        before = None
+    if before is None or before >= STREAM_PRIORITY:
+        yield
+        return
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(STREAM_PRIORITY))
+    except OSError:
+        yield
+        return
+    try:
+        yield
+    finally:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(before))
 
 
 def boot_code(wanted: bool = True) -> str:

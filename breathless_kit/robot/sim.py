@@ -60,7 +60,7 @@ from .base import (
     stop_requested,
     wall_sleep_until,
 )
-from .tap import TapDetector, bump_profile, push_profile
+from .tap import TRACE_S, ForceTrace, TapDetector, bump_profile, push_profile
 
 FAULT_KINDS = ("protective_stop", "emergency_stop", "disconnect", "timeout", "driver_crash")
 BLOCK = 1000          # samples per vectorised block in fast mode (2 s: the show clock, and a crash
@@ -513,11 +513,10 @@ class SimRobot(Robot):
         t0 = self.time
         limit = math.inf if timeout is None else float(timeout)
         block = REALTIME_BLOCK if self.realtime else 25
-        trace_t, trace_f = [], []
+        ring = ForceTrace(TRACE_S)      # the newest TRACE_S seconds: bounded however long the wait
         self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
         self.stop_flag.clear()
-        def trace():
-            return (np.concatenate(trace_t), np.vstack(trace_f)) if trace_t else (np.zeros(0), np.zeros((0, 3)))
+        trace = ring.arrays
 
         try:
             while self.time - t0 < limit:
@@ -526,12 +525,12 @@ class SimRobot(Robot):
                 self._advance(np.tile(self.cmd, (block, 1)))
                 times = self.time - DT * np.arange(block - 1, -1, -1)
                 forces = self.forces(times)
-                trace_t.append(times)
-                trace_f.append(forces)
-                for tk, fk in zip(times, forces):
+                for i, (tk, fk) in enumerate(zip(times, forces)):
                     if det.update(fk):
+                        ring.extend(times[:i + 1], forces[:i + 1])
                         self.note(f"tap at t={tk:.3f} s ({det.average:.1f} N)")
                         return TapEvent(float(tk), det.average, float(tk - t0), trace())
+                ring.extend(times, forces)
                 if timeout is None and not any(end > self.time for _, end, _ in self.events):
                     raise RobotTimeout("sim: wait_for_tap without a timeout and no scripted push to come "
                                        "would wait forever; give a timeout or script robot.push(...)")

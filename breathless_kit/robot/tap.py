@@ -9,7 +9,12 @@ window of 10 spans 20 ms: a bump of a few milliseconds cannot lift the average o
 
 - :func:`tap_signal` / :func:`detect_tap` — pure functions over a force array, for the
   CLI (``breathless detect-tap``), plots and tests;
-- :class:`TapDetector` — the same rule one sample at a time, for the robot.
+- :class:`TapDetector` — the same rule one sample at a time, for the robot;
+- :class:`ForceTrace` — what a tap wait keeps of the forces it watched (``TapEvent.trace``,
+  ``robot.tap_trace``): a ring of the newest :data:`TRACE_S` seconds. The detector itself needs
+  only its window; the trace is for the plot of the push and what came before it. A wait without
+  a timeout (the show's "tap to begin") may last an hour: kept whole, its trace grew by about
+  250 kB/s; the ring holds 15,000 samples (480 kB) however long the wait.
 """
 from __future__ import annotations
 
@@ -23,6 +28,8 @@ from ..core.errors import UserError
 
 WINDOW = 10
 THRESHOLD = 20.0
+TRACE_S = 30.0
+"""Seconds of force a tap wait keeps in its trace (the newest)."""
 
 
 def _forces(forces) -> np.ndarray:
@@ -109,6 +116,56 @@ class TapDetector:
             return False
         self.average = self._sum / self.window
         return self.average > self.threshold
+
+
+class ForceTrace:
+    """A ring of the newest ``seconds`` of force samples at ``rate``: stamps (s) and (fx, fy, fz) (N),
+    in preallocated arrays (its memory is fixed when it is made). :meth:`extend` adds samples in
+    order; :meth:`arrays` gives the kept ones, oldest first; ``first_t`` / ``last_t`` are the stamps
+    of the first and the newest sample ever added, ``total`` how many were."""
+
+    def __init__(self, seconds: float = TRACE_S, rate: float = RATE):
+        self.capacity = max(int(WINDOW), int(round(float(seconds) * float(rate))))
+        self._t = np.empty(self.capacity)
+        self._f = np.empty((self.capacity, 3))
+        self.total = 0
+        self.first_t = self.last_t = None
+
+    def __len__(self) -> int:
+        return min(self.total, self.capacity)
+
+    @property
+    def nbytes(self) -> int:
+        return self._t.nbytes + self._f.nbytes
+
+    def extend(self, t, f):
+        """Add samples ``t`` (M,) s, ``f`` (M, 3) or (M, 6) N (fx fy fz first), newest last."""
+        t = np.asarray(t, dtype=float).reshape(-1)
+        m = t.size
+        if m == 0:
+            return
+        f = np.asarray(f, dtype=float).reshape(m, -1)[:, :3]
+        if self.first_t is None:
+            self.first_t = float(t[0])
+        self.last_t = float(t[-1])
+        cap = self.capacity
+        if m > cap:                      # only the newest capacity samples can stay
+            self.total += m - cap
+            t, f, m = t[-cap:], f[-cap:], cap
+        i = self.total % cap
+        head = min(m, cap - i)
+        self._t[i:i + head], self._f[i:i + head] = t[:head], f[:head]
+        if m > head:
+            self._t[:m - head], self._f[:m - head] = t[head:], f[head:]
+        self.total += m
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The kept samples, oldest first: (t (K,) s, f (K, 3) N), copies."""
+        k = len(self)
+        if self.total <= self.capacity:
+            return self._t[:k].copy(), self._f[:k].copy()
+        i = self.total % self.capacity
+        return np.concatenate([self._t[i:], self._t[:i]]), np.vstack([self._f[i:], self._f[:i]])
 
 
 def load_forces(path) -> tuple[np.ndarray, np.ndarray]:

@@ -47,8 +47,9 @@ from ..arm.controller import RATE, WATCHDOG_HZ
 from .base import (DT, ConnectionLost, EmergencyStop, ProgramStopped, ProtectiveStop, Robot, RobotFault, RobotState,
                    RobotTimeout, StreamStats, TapEvent, check_force_section, period_stats, stop_requested)
 from .probe import probe
+from .realtime import streaming
 from .recovery import _RETIRED, URRecovery, _rtde
-from .tap import TapDetector
+from .tap import TRACE_S, ForceTrace, TapDetector
 
 FORCE_SELECTION = [1, 1, 1, 0, 0, 0]     # compliant in x, y, z; rigid in rotation
 FORCE_LIMITS = [0.25, 0.25, 0.25, 0.3, 0.3, 0.3]   # m/s on compliant axes, m / rad deviation otherwise
@@ -66,6 +67,35 @@ POLL_S = 0.0004
 the stop request."""
 FEED_S = 0.005
 """The feeder kicks the watchdog when no command went out for this long (s): 20 feeds per 100 ms period."""
+
+
+_GOVERNOR, _STATE = 1, 2
+PROFILE_PARTS = ("servoJ", "hook", "governor", "state", "wake")
+"""The parts of a streamed period that :func:`period_profile` times."""
+
+
+def period_profile(stamps, marks, extra, dt: float = DT) -> dict:
+    """Where a stream's periods went: p50/p99/max (ms) and count of each part, over the periods it ran in.
+
+    ``stamps`` (N,) s: each period's start (after ``initPeriod``); ``marks`` (N, 3) s: after servoJ,
+    after the sample hook (the driver's progress report and state publication), after the period's
+    other work (the governor's check or the state check, ``extra`` (N,) = _GOVERNOR / _STATE); ``wake``:
+    how late the next period began — its start minus this one's deadline (start + dt, or the end of
+    the work if that came later): the sleep's wake-up and the GIL, the part a bare loop has too."""
+    stamps, marks, extra = np.asarray(stamps), np.asarray(marks), np.asarray(extra)
+    if stamps.size < 2:
+        return {}
+    parts = {"servoJ": marks[:, 0] - stamps, "hook": marks[:, 1] - marks[:, 0]}
+    other = marks[:, 2] - marks[:, 1]
+    parts["governor"], parts["state"] = other[extra == _GOVERNOR], other[extra == _STATE]
+    parts["wake"] = stamps[1:] - np.maximum(stamps[:-1] + dt, marks[:-1, 2])
+    out = {}
+    for name in PROFILE_PARTS:
+        ms = np.asarray(parts[name]) * 1e3
+        if ms.size:
+            out[name] = {"p50": float(np.percentile(ms, 50)), "p99": float(np.percentile(ms, 99)),
+                         "max": float(ms.max()), "n": int(ms.size)}
+    return out
 
 
 class _Feeder:
@@ -330,6 +360,9 @@ class URRobot(URRecovery, Robot):
         n = len(q)
         sent = np.empty((n, 6))
         stamps = np.empty(n)
+        marks = np.zeros((n, 3))     # per period: after servoJ, after the sample hook, after the period's work
+        extra = np.zeros(n, dtype=np.int8)   # the period's work: _GOVERNOR, _STATE or none
+        clock = time.perf_counter
         stats = StreamStats()
         err, k, fault = 0.0, 0, None
 
@@ -348,38 +381,45 @@ class URRobot(URRecovery, Robot):
         collecting = gc.isenabled()
         gc.disable()
         try:
-            block, fault = governed(0) if n else (q[:0], None)
-            j = 0
-            while j < len(block):
-                start = c.initPeriod()
-                stamps[k] = time.perf_counter()
-                qk = block[j]
-                sent[k] = qk
-                with io:
-                    ok = c.servoJ(qk.tolist(), 0.0, 0.0, DT, lookahead, gain)
-                    self._wrote = time.monotonic()
-                if not ok:
-                    self._diagnose("servoJ")
-                if on_sample is not None:
-                    on_sample(k, t[k], qk)
-                k += 1
-                j += 1
-                if k < n and fault is None and stop():      # checked every period: a hold starts its
-                    stats.stopped_early = True              # ramp in the next one
+            with streaming():          # above ur_rtde's polling threads while servoJ streams (.realtime)
+                block, fault = governed(0) if n else (q[:0], None)
+                j = 0
+                while j < len(block):
+                    start = c.initPeriod()
+                    stamps[k] = clock()
+                    qk = block[j]
+                    sent[k] = qk
+                    with io:
+                        ok = c.servoJ(qk.tolist(), 0.0, 0.0, DT, lookahead, gain)
+                        self._wrote = time.monotonic()
+                    marks[k, 0] = clock()
+                    if not ok:
+                        self._diagnose("servoJ")
+                    if on_sample is not None:
+                        on_sample(k, t[k], qk)
+                    marks[k, 1] = clock()
+                    k += 1
+                    j += 1
+                    if k < n and fault is None and stop():      # checked every period: a hold starts its
+                        stats.stopped_early = True              # ramp in the next one
+                        marks[k - 1, 2] = clock()
+                        c.waitPeriod(start)
+                        break
+                    if j == len(block) and fault is None and k < n:
+                        block, fault = governed(k)
+                        j = 0
+                        extra[k - 1] = _GOVERNOR
+                    elif k % CHECK_EVERY == CHECK_PHASE:
+                        check_state()
+                        extra[k - 1] = _STATE
+                    marks[k - 1, 2] = clock()
                     c.waitPeriod(start)
-                    break
-                if j == len(block) and fault is None and k < n:
-                    block, fault = governed(k)
-                    j = 0
-                elif k % CHECK_EVERY == CHECK_PHASE:
-                    check_state()
-                c.waitPeriod(start)
-            if fault is not None:
-                self._remember(sent[:k])          # the ramp continues the last commands sent
-                self._send_ramp(np.asarray(fault.ramp, dtype=float), lookahead, gain)
-                self._forget_motion(history=False)
-                fault.stats = self._finish(stats, sent[:k], stamps[:k], err, remember=False)
-                raise fault
+                if fault is not None:
+                    self._remember(sent[:k])          # the ramp continues the last commands sent
+                    self._send_ramp(np.asarray(fault.ramp, dtype=float), lookahead, gain)
+                    self._forget_motion(history=False)
+                    fault.stats = self._finish(stats, sent[:k], stamps[:k], err, remember=False)
+                    raise fault
         except RobotFault as e:
             self._forget_motion()
             e.stats = self._finish(stats, sent[:k], stamps[:k], err)
@@ -392,6 +432,7 @@ class URRobot(URRecovery, Robot):
         finally:
             if collecting:
                 gc.enable()
+        stats.profile_ms = period_profile(stamps[:k], marks[:k], extra[:k])
         if stats.stopped_early:
             self._remember(sent[:k])
             self.stop()
@@ -411,10 +452,11 @@ class URRobot(URRecovery, Robot):
     def _send_ramp(self, ramp, lookahead=0.1, gain=600):
         c = self.c
         self._ramp_started()
-        for qk in ramp:
-            start = c.initPeriod()
-            self._write(c.servoJ, list(map(float, qk)), 0.0, 0.0, DT, lookahead, gain)
-            c.waitPeriod(start)
+        with streaming():
+            for qk in ramp:
+                start = c.initPeriod()
+                self._write(c.servoJ, list(map(float, qk)), 0.0, 0.0, DT, lookahead, gain)
+                c.waitPeriod(start)
         self._remember(ramp)
         self.note(f"governor fault: sent a {len(ramp) * DT:.2f} s stop ramp")
 
@@ -435,7 +477,7 @@ class URRobot(URRecovery, Robot):
         self.note("stopped (servoStop)")
 
     # -- compliant sections -------------------------------------------------------------
-    def _record(self, seconds: float, each=None, until=None, what="recording", on_samples=None):
+    def _record(self, seconds: float, each=None, until=None, what="recording", on_samples=None, trace=None):
         """Every controller sample of ``seconds`` of controller time: (times (M,) s, q (M, 6) rad, f (M, 6)).
 
         The samples come from a connection of their own (:class:`~.samples.SampleReader`): every
@@ -447,7 +489,9 @@ class URRobot(URRecovery, Robot):
         queued package); ``until(stamp, force)`` True ends early at that sample, and so does
         :meth:`request_stop` (checked every :data:`POLL_S`). ``on_samples(stamps, q)`` receives
         the samples every 20 ms as they are recorded. No package for ``stale_timeout`` (a stalled
-        controller): RobotTimeout.
+        controller): RobotTimeout. ``trace`` (a :class:`~.tap.ForceTrace`): the forces go there, a
+        ring, and nothing else is kept (the tap wait: bounded however long it lasts); the arrays
+        returned are then empty.
         """
         from .samples import SampleReader
 
@@ -479,7 +523,9 @@ class URRobot(URRecovery, Robot):
                             stamps, q, f = stamps[:i + 1], q[:i + 1], f[:i + 1]
                             done = True
                             break
-                if stamps.size:
+                if stamps.size and trace is not None:
+                    trace.extend(stamps, f)
+                elif stamps.size:
                     ts.append(stamps)
                     qs.append(q)
                     fs.append(f)
@@ -547,7 +593,8 @@ class URRobot(URRecovery, Robot):
 
     def watch_tap(self, threshold: float = 20.0, window: int = 10, timeout: float | None = None) -> TapEvent:
         """Zero the sensor, baseline, then wait for a push; the TapEvent (controller time; ``t`` None
-        when none came), with the forces seen: ``trace`` = (t (M,) s, f (M, 3) N)."""
+        when none came), with the forces seen: ``trace`` = (t (M,) s, f (M, 3) N), the newest
+        :data:`~.tap.TRACE_S` seconds of them (a ring: bounded however long the wait)."""
         self._check()
         self._call("zeroFtSensor", self.c.zeroFtSensor)
         self.note("zero force sensor")
@@ -562,9 +609,11 @@ class URRobot(URRecovery, Robot):
                 return True
             return False
 
-        ts, _, fs = self._record(1e9 if timeout is None else float(timeout), until=until, what="wait_for_tap")
-        trace = (ts, fs[:, :3])
+        trace = ForceTrace(TRACE_S)
+        self._record(1e9 if timeout is None else float(timeout), until=until, what="wait_for_tap", trace=trace)
+        first = trace.first_t
         if not fired:
-            return TapEvent(None, det.average, float(ts[-1] - ts[0]) if ts.size else 0.0, trace)
+            waited = trace.last_t - first + DT if trace.total else 0.0
+            return TapEvent(None, det.average, float(waited), trace.arrays())
         self.note(f"tap at t={fired[0]:.3f} s ({det.average:.1f} N)")
-        return TapEvent(float(fired[0]), det.average, float(fired[0] - ts[0]), trace)
+        return TapEvent(float(fired[0]), det.average, float(fired[0] - first + DT), trace.arrays())

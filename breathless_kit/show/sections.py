@@ -209,8 +209,7 @@ class CuePlayer:
             done = float(t[-1]) if len(t) else 0.0
         else:
             ev = r.wait_for_tap(threshold=cue.material.args.get("threshold", 20.0), timeout=seconds)
-            trace = getattr(r, "tap_trace", (np.zeros(0),))[0]
-            done = float(trace[-1] - trace[0]) + r.dt if len(trace) else 0.0
+            done = float(r.tap_waited_s)    # the wait's own length (its trace keeps only the newest seconds)
             cut = ev is None and self.interrupt.is_set()
             self.log.write("tap", cue=cue.index, tapped=ev is not None,
                            waited_s=None if ev is None else round(ev.waited_s, 3),
