@@ -59,7 +59,8 @@ def register(sub):
     p.set_defaults(func=_cmd_sample)
 
     p = sub.add_parser("demo", help="the headless demo: a gallery of every motif in out/demo/")
-    p.add_argument("--motifs", default="motifs", help="motif folder (default motifs/)")
+    p.add_argument("--motifs", default=None,
+                   help="motif folder (default: motifs/ here, else the kit's sample library)")
     p.add_argument("-o", "--output", default="out/demo", help="output folder (default out/demo)")
     p.set_defaults(func=_cmd_demo)
 
@@ -94,9 +95,11 @@ def _cmd_sample(args) -> int:
 
 
 def _cmd_demo(args) -> int:
-    from .demo import build_demo
+    from .demo import build_demo, demo_motifs
 
-    index, failures = build_demo(args.motifs, args.output)
+    folder, whose = demo_motifs(args.motifs)
+    print(whose, flush=True)
+    index, failures = build_demo(folder, args.output)
     if failures:   # each already named on standard error; the gallery's first line says so too
         print(f"demo written: {index} — FAILED: {', '.join(spec for spec, _ in failures)}", file=sys.stderr)
         return 1

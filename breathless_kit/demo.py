@@ -13,6 +13,13 @@ the function has a ``motifs`` parameter — and returns an HTML fragment (or ``N
 one is reported in its section and on standard error, not hidden; a failed section (an error,
 or a problem it reports) makes the gallery's first line say so and ``breathless demo`` exit 1,
 naming the section on standard error.
+
+Which motifs (:func:`demo_motifs`): ``motifs/`` in the working folder when there is one (your
+own library), else the kit's sample library in the folder it was installed from (``make
+setup`` installs the kit from its clone, editable: ``breathless demo`` then works from any
+folder, the gallery written to ``out/demo`` there); an installation without its source folder
+(a wheel) carries no sample library and is told what to do. The rehearsal section reads the
+sample show from the same folder (``media/show``).
 """
 from __future__ import annotations
 
@@ -21,6 +28,31 @@ import importlib
 import sys
 import time
 from pathlib import Path
+
+KIT_ROOT = Path(__file__).resolve().parents[1]
+"""The folder the kit was installed from (a clone: ``motifs/``, ``media/``), when it is one."""
+
+
+def demo_motifs(folder=None) -> tuple[Path, str]:
+    """The motif folder of a demo and a line saying whose: ``folder`` as given, else ``motifs/`` here,
+    else the kit's sample library (:data:`KIT_ROOT`); a UserError (exit 2) that says what to do."""
+    from .core.errors import UserError
+
+    if folder is not None:
+        folder = Path(folder)
+        if not folder.is_dir():
+            raise UserError(f"--motifs {folder}: no such folder; give a folder of motif files (*.yaml)")
+        return folder, f"motifs: {folder}"
+    here = Path("motifs")
+    if here.is_dir():
+        return here, "motifs: motifs/ in this folder"
+    own = KIT_ROOT / "motifs"
+    if own.is_dir() and any(own.glob("*.yaml")):
+        return own, f"motifs: the kit's sample library ({own})"
+    raise UserError(f"no motifs/ folder in {Path.cwd()}, and this installation of breathless-kit has no "
+                    "sample library beside it (installed without its source folder); run `breathless demo --motifs "
+                    "FOLDER` with a folder of motif files (*.yaml), or, in a clone of breathless-kit, `make demo`")
+
 
 DEMO_SECTIONS = [
     "breathless_kit.safety.report:demo_section",

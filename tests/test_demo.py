@@ -99,3 +99,38 @@ def test_a_failed_section_fails_the_demo_and_its_first_line_says_so(tmp_path, se
     assert "everything passed" in capsys.readouterr().out
     body = (tmp_path / "ok" / "index.html").read_text().split("<body>", 1)[1].strip()
     assert body.splitlines()[0] == '<p id="verdict" class="green">Everything passed: 2 motifs and 1 section(s).</p>'
+
+
+def test_breathless_demo_from_another_folder_finds_the_kits_sample_library(tmp_path, monkeypatch):
+    """A user in their home folder (no motifs/ there): the demo takes the library of the clone the kit
+    was installed from (``make setup``: editable) and says so; motifs/ here wins when there is one."""
+    home = tmp_path / "home"
+    home.mkdir()
+    monkeypatch.chdir(home)
+    repo_motifs = Path(__file__).resolve().parents[1] / "motifs"
+    folder, whose = demo.demo_motifs()
+    assert folder.resolve() == repo_motifs.resolve() and "sample library" in whose
+    _motifs(home / "motifs")
+    assert demo.demo_motifs() == (Path("motifs"), "motifs: motifs/ in this folder")
+
+
+def test_breathless_demo_without_any_library_says_what_to_do(tmp_path, monkeypatch, capsys, section_module):
+    """Installed without its source folder (a wheel: no library beside the package) and no motifs/ here:
+    exit 2 and one line saying what to run; with a clone's library the same command writes the gallery."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(demo, "KIT_ROOT", tmp_path / "site-packages")
+    assert cli.main(["demo"]) == 2
+    err = capsys.readouterr().err
+    assert "no motifs/ folder in" in err and "--motifs FOLDER" in err and "make demo" in err
+    assert "Traceback" not in err and "robot." not in err
+    assert cli.main(["demo", "--motifs", "nowhere"]) == 2
+    assert "--motifs nowhere: no such folder" in capsys.readouterr().err
+    clone = tmp_path / "clone"
+    _motifs((clone / "motifs").mkdir(parents=True) or clone / "motifs")
+    monkeypatch.setattr(demo, "KIT_ROOT", clone)
+    monkeypatch.setattr(demo, "DEMO_SECTIONS", [f"{section_module}:demo_section"])
+    assert cli.main(["demo", "-o", "out/demo"]) == 0
+    out = capsys.readouterr().out
+    assert f"motifs: the kit's sample library ({clone / 'motifs'})" in out and "everything passed" in out
+    page = (tmp_path / "out" / "demo" / "index.html").read_text()
+    assert "nod/preview.html" in page and "sway/preview.html" in page

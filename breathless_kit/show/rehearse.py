@@ -451,6 +451,12 @@ def demo_section(out_dir) -> str:
     from ..core.ci import shorten
 
     root = Path(__file__).resolve().parents[2] / "media" / "show"
+    if not root.is_dir():
+        return None, (f"no sample show at {root} (the kit was installed without its source folder); "
+                      "run the demo in a clone of breathless-kit (`make demo`)")
+    from .samples import ensure_music
+
+    ensure_music(root)     # its songs, where `make setup` has not rendered them (a few seconds, once)
     sheet = root / shorten("workday", "short")
     faults = shorten("protective_stop:3,disconnect:3,crash:3,timeout:2", "protective_stop:1,crash:1")
     out_dir = Path(out_dir)
