@@ -84,7 +84,10 @@ def streaming():
     try:
         yield
     finally:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(before))
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(before))
+        except OSError:      # cannot happen to a thread lowering itself; never masks the block's own error
+            pass
 
 
 def boot_code(wanted: bool = True) -> str:
