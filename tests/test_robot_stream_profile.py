@@ -49,29 +49,39 @@ def test_a_period_whose_work_overruns_is_late_only_by_what_came_after_the_work()
 
 
 _SCHED = """
-import os, threading
+import os, threading, time
 from breathless_kit.robot.realtime import DRIVER_PRIORITY, make_realtime, streaming
 print(make_realtime(DRIVER_PRIORITY))
-go, other = threading.Event(), []
-t = threading.Thread(target=lambda: go.wait() and other.append(os.sched_getparam(0).sched_priority))
-t.start()                        # a thread of the process started before the block (the feeder's kind)
-with streaming():
+go, back, other = threading.Event(), threading.Event(), []
+def run():
+    go.wait()
+    other.append(os.sched_getparam(0).sched_priority)
+    back.wait()
+    other.append(os.sched_getparam(0).sched_priority)
+bystander = threading.Thread(target=run)     # threads of the process started before the block
+feeder = threading.Thread(target=run)
+bystander.start(); feeder.start()
+with streaming(feeder.native_id, None):
     inside = os.sched_getparam(0).sched_priority
     go.set()
-    t.join()
-print(inside, other[0], os.sched_getparam(0).sched_priority)
+    while len(other) < 2:
+        time.sleep(0.001)
+back.set(); bystander.join(); feeder.join()
+print(inside, *sorted(other[:2]), *other[2:], os.sched_getparam(0).sched_priority)
 """
 
 
 @pytest.mark.skipif(not hasattr(os, "sched_setscheduler"), reason="Linux scheduling")
-def test_streaming_raises_only_the_calling_thread_and_only_for_the_block():
+def test_streaming_raises_the_calling_thread_and_its_companions_only_for_the_block():
     out = subprocess.run([sys.executable, "-c", _SCHED], capture_output=True, text=True, timeout=60,
                          env={**os.environ, "BREATHLESS_NO_REALTIME": ""})
     assert out.returncode == 0, out.stderr
     how, figures = out.stdout.strip().splitlines()
     if "SCHED_FIFO" not in how:
         pytest.skip(f"no real-time scheduling here: {how}")
-    assert figures.split() == [str(STREAM_PRIORITY), str(DRIVER_PRIORITY), str(DRIVER_PRIORITY)]
+    # inside: the caller and the feeder up, the bystander not; after: all three back
+    assert figures.split() == [str(p) for p in (STREAM_PRIORITY, DRIVER_PRIORITY, STREAM_PRIORITY,
+                                                DRIVER_PRIORITY, DRIVER_PRIORITY, DRIVER_PRIORITY)]
     assert STREAM_PRIORITY > RECEIVE_PRIORITY > DRIVER_PRIORITY
 
 
@@ -88,9 +98,10 @@ def _fifo_priorities(pid: int) -> list[int]:
 
 @pytest.mark.emulator
 def test_the_drivers_stream_runs_above_ur_rtdes_threads_and_reports_its_profile():
-    """Against the emulator through the real client: while a 1.5 s stream plays, one thread of the driver
-    is at STREAM_PRIORITY (above ur_rtde's at RECEIVE_PRIORITY); before and after, none is; the stream's
-    profile counts every period and the governor's and state checks' periods."""
+    """Against the emulator through the real client: while a 1.5 s stream plays, two threads of the driver
+    (the stream, the watchdog's feeder) are at STREAM_PRIORITY, above ur_rtde's at RECEIVE_PRIORITY;
+    before and after, none is; the stream's profile counts every period and the governor's and state
+    checks' periods."""
     from breathless_kit.robot import connect
     from breathless_kit.robot.emulator.process import start_emulator
     from robot_support import sway
@@ -107,7 +118,7 @@ def test_the_drivers_stream_runs_above_ur_rtdes_threads_and_reports_its_profile(
 
             def watch():
                 while not done.is_set():
-                    seen.extend(_fifo_priorities(r.pid))
+                    seen.append(_fifo_priorities(r.pid))
                     time.sleep(0.05)
 
             watcher = threading.Thread(target=watch)
@@ -122,7 +133,8 @@ def test_the_drivers_stream_runs_above_ur_rtdes_threads_and_reports_its_profile(
         finally:
             r.close()
     assert STREAM_PRIORITY not in before and STREAM_PRIORITY not in after
-    assert STREAM_PRIORITY in seen and RECEIVE_PRIORITY in seen
+    # the stream and the watchdog's feeder up, ur_rtde's threads below them
+    assert any(p.count(STREAM_PRIORITY) == 2 and RECEIVE_PRIORITY in p for p in seen), seen[:3]
     n = stats.samples_sent
     assert n == len(t)
     p = stats.profile_ms

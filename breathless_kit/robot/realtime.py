@@ -18,8 +18,9 @@ the lock over within the interpreter's switch interval (:data:`SWITCH_S`). ur_rt
 threads run one step higher (:data:`RECEIVE_PRIORITY`), and the thread streaming servoJ higher
 still while it streams (:data:`STREAM_PRIORITY`, :func:`streaming`): a thread that spins in
 ur_rtde for fresh data is always below the threads that bring it, and the 500 Hz loop, which never
-spins there, is woken at its deadline ahead of their polling. What the stream can still wait for is
-the GIL held by the watchdog's feeder (a few microseconds of bytecode per wake-up, every 3–5 ms).
+spins there, is woken at its deadline ahead of their polling; the watchdog's feeder, the one other
+Python thread, goes up with it (it shares the GIL: left below, it could hold the lock while the
+receive threads preempt it).
 """
 from __future__ import annotations
 
@@ -66,28 +67,36 @@ def make_realtime(priority: int) -> str:
 
 
 @contextlib.contextmanager
-def streaming():
+def streaming(*companions: int | None):
     """Run the block (a servoJ loop) at :data:`STREAM_PRIORITY` in a real-time process, then at the
-    thread's priority before it; nothing in an ordinary process. Only the calling thread is raised."""
-    try:
-        before = os.sched_getparam(0).sched_priority if is_realtime() else None
-    except OSError:
-        before = None
-    if before is None or before >= STREAM_PRIORITY:
+    priority before it; nothing in an ordinary process. The calling thread is raised, and the threads
+    ``companions`` (native ids; None is skipped) with it: the watchdog's feeder, the one other Python
+    thread of the driver. Left below, the feeder could take the GIL from the stream (the switch
+    interval hands it over in the middle of the governor's check), then be preempted by the receive
+    threads or other real-time work while holding it — and the stream, above them, would wait on a
+    thread below them (priority inversion: one run under foreign real-time load saw the governor's
+    periods take 178 ms at the median). The feeder never spins in ur_rtde during a stream (no command
+    waits for the script's status then), so up there it cannot starve the receive threads."""
+    if not is_realtime():
         yield
         return
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(STREAM_PRIORITY))
-    except OSError:
-        yield
-        return
+    raised = []
+    for tid in (0, *(c for c in companions if c is not None)):
+        try:
+            before = os.sched_getparam(tid).sched_priority
+            if os.sched_getscheduler(tid) == os.SCHED_FIFO and before < STREAM_PRIORITY:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(STREAM_PRIORITY))
+                raised.append((tid, before))
+        except OSError:      # refused, or the thread ended meanwhile: it stays where it was
+            continue
     try:
         yield
     finally:
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(before))
-        except OSError:      # cannot happen to a thread lowering itself; never masks the block's own error
-            pass
+        for tid, before in raised:
+            try:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(before))
+            except OSError:  # the thread ended meanwhile; never masks the block's own error
+                pass
 
 
 def boot_code(wanted: bool = True) -> str:

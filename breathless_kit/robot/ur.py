@@ -220,6 +220,10 @@ class URRobot(URRecovery, Robot):
         self.note(f"watchdog: the controller stops the program after {1e3 / self.watchdog:.0f} ms of silence "
                   f"(fed every {FEED_S * 1e3:.0f} ms of silence by the feeder thread)")
 
+    def _feeder_tid(self) -> int | None:
+        """The feeder thread's native id (it goes up with a stream: :func:`.realtime.streaming`)."""
+        return self._feeder.thread.native_id if self._feeder is not None else None
+
     @property
     def feed_gap_max_s(self) -> float:
         """The longest silence (s) the feeder saw between two writes since the watchdog was armed."""
@@ -381,7 +385,7 @@ class URRobot(URRecovery, Robot):
         collecting = gc.isenabled()
         gc.disable()
         try:
-            with streaming():          # above ur_rtde's polling threads while servoJ streams (.realtime)
+            with streaming(self._feeder_tid()):    # above ur_rtde's polling threads while servoJ streams
                 block, fault = governed(0) if n else (q[:0], None)
                 j = 0
                 while j < len(block):
@@ -452,7 +456,7 @@ class URRobot(URRecovery, Robot):
     def _send_ramp(self, ramp, lookahead=0.1, gain=600):
         c = self.c
         self._ramp_started()
-        with streaming():
+        with streaming(self._feeder_tid()):
             for qk in ramp:
                 start = c.initPeriod()
                 self._write(c.servoJ, list(map(float, qk)), 0.0, 0.0, DT, lookahead, gain)
