@@ -10,7 +10,7 @@
   ``RECEIVE_PRIORITY``, the loop at ``STREAM_PRIORITY``: :mod:`breathless_kit.robot.realtime`),
   both stamped with ``perf_counter`` right after ``initPeriod``; goal p99 ≤ 1.05 × bare. Printed
   with it: where the stream's periods went (:func:`breathless_kit.robot.ur.period_profile`: the
-  servoJ call, the driver's sample hook, the governor's and the state check's periods, and the
+  servoJ call, the driver's sample hook, the wait for the parent's next block, the governor's and the state check's periods, and the
   wake-up after the deadline — the only part a bare loop has).
 """
 from __future__ import annotations

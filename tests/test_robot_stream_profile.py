@@ -32,10 +32,13 @@ def test_the_period_profile_of_known_periods():
     work = np.zeros(n)
     work[4], work[7] = 0.4e-3, 0.2e-3
     marks[:, 2] = marks[:, 1] + work
-    p = period_profile(stamps, marks, extra)
+    fed = np.zeros(n)
+    fed[4] = 0.1e-3                               # of the governor's 0.4 ms, 0.1 ms waiting for its samples
+    p = period_profile(stamps, marks, extra, fed=fed)
+    assert p["feed"]["max"] == pytest.approx(0.1, abs=1e-9)
     assert p["servoJ"]["n"] == n and p["servoJ"]["p50"] == pytest.approx(0.1, abs=1e-9)
     assert p["hook"]["max"] == pytest.approx(0.05, abs=1e-9)
-    assert p["governor"] == pytest.approx({"p50": 0.4, "p99": 0.4, "max": 0.4, "n": 1}, abs=1e-9)
+    assert p["governor"] == pytest.approx({"p50": 0.3, "p99": 0.3, "max": 0.3, "n": 1}, abs=1e-9)
     assert p["state"]["n"] == 1 and p["state"]["max"] == pytest.approx(0.2, abs=1e-9)
     assert p["wake"]["n"] == n - 1
     assert p["wake"]["p50"] == pytest.approx(0.03, abs=1e-9) and p["wake"]["max"] == pytest.approx(1.0, abs=1e-9)
@@ -139,6 +142,6 @@ def test_the_drivers_stream_runs_above_ur_rtdes_threads_and_reports_its_profile(
     assert n == len(t)
     p = stats.profile_ms
     assert p["servoJ"]["n"] == n and p["wake"]["n"] == n - 1
-    assert p["governor"]["n"] == (n - 1) // 50         # each block of 50 after the first, checked ahead
+    assert p["governor"]["n"] == p["feed"]["n"] == (n - 1) // 50    # each block of 50 after the first, ahead
     assert abs(p["state"]["n"] - n / 10) <= 6
     assert "profile_ms" not in stats.to_dict()         # play --stats keeps its figures

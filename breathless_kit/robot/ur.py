@@ -70,24 +70,28 @@ FEED_S = 0.005
 
 
 _GOVERNOR, _STATE = 1, 2
-PROFILE_PARTS = ("servoJ", "hook", "governor", "state", "wake")
+PROFILE_PARTS = ("servoJ", "hook", "feed", "governor", "state", "wake")
 """The parts of a streamed period that :func:`period_profile` times."""
 
 
-def period_profile(stamps, marks, extra, dt: float = DT) -> dict:
+def period_profile(stamps, marks, extra, dt: float = DT, fed=None) -> dict:
     """Where a stream's periods went: p50/p99/max (ms) and count of each part, over the periods it ran in.
 
     ``stamps`` (N,) s: each period's start (after ``initPeriod``); ``marks`` (N, 3) s: after servoJ,
     after the sample hook (the driver's progress report and state publication), after the period's
     other work (the governor's check or the state check, ``extra`` (N,) = _GOVERNOR / _STATE); ``wake``:
     how late the next period began — its start minus this one's deadline (start + dt, or the end of
-    the work if that came later): the sleep's wake-up and the GIL, the part a bare loop has too."""
+    the work if that came later): the sleep's wake-up and the GIL, the part a bare loop has too.
+    ``fed`` (N,) s: of a governor's period, the part spent waiting for the samples it checks (the
+    trajectory arrives from the driver's parent in blocks): ``feed``, taken out of ``governor``."""
     stamps, marks, extra = np.asarray(stamps), np.asarray(marks), np.asarray(extra)
     if stamps.size < 2:
         return {}
+    fed = np.zeros(stamps.size) if fed is None else np.asarray(fed)
     parts = {"servoJ": marks[:, 0] - stamps, "hook": marks[:, 1] - marks[:, 0]}
     other = marks[:, 2] - marks[:, 1]
-    parts["governor"], parts["state"] = other[extra == _GOVERNOR], other[extra == _STATE]
+    gov = extra == _GOVERNOR
+    parts["feed"], parts["governor"], parts["state"] = fed[gov], other[gov] - fed[gov], other[extra == _STATE]
     parts["wake"] = stamps[1:] - np.maximum(stamps[:-1] + dt, marks[:-1, 2])
     out = {}
     for name in PROFILE_PARTS:
@@ -366,16 +370,22 @@ class URRobot(URRecovery, Robot):
         stamps = np.empty(n)
         marks = np.zeros((n, 3))     # per period: after servoJ, after the sample hook, after the period's work
         extra = np.zeros(n, dtype=np.int8)   # the period's work: _GOVERNOR, _STATE or none
+        fed = np.zeros(n)            # of a governor's period: the wait for its samples to arrive
         clock = time.perf_counter
         stats = StreamStats()
         err, k, fault = 0.0, 0, None
 
         def governed(b0):
-            """The governed samples from ``b0`` (and the fault that cut them short, if any)."""
+            """The governed samples from ``b0`` (and the fault that cut them short, if any); the time
+            spent waiting for them (a trajectory still arriving from the driver's parent) goes to ``fed``."""
+            t0 = clock()
+            chunk = q[b0:b0 + GOVERN_EVERY]
+            if b0:
+                fed[b0 - 1] = clock() - t0
             try:
-                return gov.check_chunk(q[b0:b0 + GOVERN_EVERY]), None
+                return gov.check_chunk(chunk), None
             except GovernorFault as e:
-                return q[b0:b0 + e.accepted], e
+                return chunk[:e.accepted], e
 
         def check_state():
             nonlocal err
@@ -436,7 +446,7 @@ class URRobot(URRecovery, Robot):
         finally:
             if collecting:
                 gc.enable()
-        stats.profile_ms = period_profile(stamps[:k], marks[:k], extra[:k])
+        stats.profile_ms = period_profile(stamps[:k], marks[:k], extra[:k], fed=fed[:k])
         if stats.stopped_early:
             self._remember(sent[:k])
             self.stop()
