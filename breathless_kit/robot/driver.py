@@ -73,8 +73,11 @@ REQUESTS = frozenset({"stop", "force_hold", "tug_of_war", "watch_tap", "recover"
                       "push", "bump", "guide", "inject", "release_emergency_stop"})
 """The backend methods a parent may ask the driver for (``Msg("call", (name, args, kwargs))``)."""
 START_DELAY_ENV = "BREATHLESS_DRIVER_START_DELAY_S"
-AHEAD_S = 0.5
-"""How far ahead of the driver's progress the trajectory is sent (s)."""
+AHEAD_S = 4.0
+"""How far ahead of the driver's progress the trajectory is sent (s): how long the parent (an ordinary
+process: a busy kernel, a lint) may go unscheduled before the stream runs dry. At 0.5 s, the watchdog
+bench at load average 18 on two cores saw the driver wait up to 0.8 s for its next block (the period
+profile's ``feed``); the driver holds the whole trajectory's array anyway (48 B a sample)."""
 WATCH_S = 0.02
 """Longest wait (s) between checks of the driver process while a request runs."""
 IDLE_S = 0.004
