@@ -14,10 +14,17 @@ A whole process, not a single thread, is raised: Python threads share one interp
 (the GIL), and a real-time thread waiting for a lock held by an ordinary thread that a busy
 machine has preempted waits with it (priority inversion). With every thread of the process
 at the same real-time priority, the holder is never preempted by ordinary work and hands
-the lock over within the interpreter's switch interval (:data:`SWITCH_S`).
+the lock over within the interpreter's switch interval (:data:`SWITCH_S`). ur_rtde's own receive
+threads run one step higher (:data:`RECEIVE_PRIORITY`), and the thread streaming servoJ higher
+still while it streams (:data:`STREAM_PRIORITY`, :func:`streaming`): a thread that spins in
+ur_rtde for fresh data is always below the threads that bring it, and the 500 Hz loop, which never
+spins there, is woken at its deadline ahead of their polling; the watchdog's feeder, the one other
+Python thread, goes up with it (it shares the GIL: left below, it could hold the lock while the
+receive threads preempt it).
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 
@@ -27,6 +34,13 @@ RECEIVE_PRIORITY = 25
 """ur_rtde's own (C++) threads in a real-time driver: above the driver's Python threads, which may
 spin inside ur_rtde waiting for the data those threads bring (``sendCommand`` polls the script's
 status without sleeping; threads of one ``SCHED_FIFO`` priority never preempt each other)."""
+STREAM_PRIORITY = 26
+"""The thread streaming servoJ, while it streams: above ur_rtde's receive threads (:data:`RECEIVE_PRIORITY`).
+Those threads poll their sockets every 0.1 ms (10,000 wake-ups a second each); below them the stream's
+wake-up at each period's deadline waited behind theirs — p50 +20 µs and p99 +5–8 % against a bare loop
+on two cores. A stream never waits on them (``servoJ`` is a real-time command: ur_rtde sends it without
+polling the script's status), so above them it cannot starve them; every other call (a command that
+waits for the script's status) runs at :data:`DRIVER_PRIORITY` again (:func:`streaming`)."""
 EMULATOR_PRIORITY = 30
 """The emulated controller runs above its client, as a real controller does not share the laptop."""
 BOOT_PRIORITY = 1
@@ -50,6 +64,39 @@ def make_realtime(priority: int) -> str:
         return (f"normal priority: real-time scheduling refused ({reason}); a loaded machine can delay this "
                 "process (run as root or grant CAP_SYS_NICE)")
     return f"real-time priority (SCHED_FIFO {int(priority)})"
+
+
+@contextlib.contextmanager
+def streaming(*companions: int | None):
+    """Run the block (a servoJ loop) at :data:`STREAM_PRIORITY` in a real-time process, then at the
+    priority before it; nothing in an ordinary process. The calling thread is raised, and the threads
+    ``companions`` (native ids; None is skipped) with it: the watchdog's feeder, the one other Python
+    thread of the driver. Left below, the feeder could take the GIL from the stream (the switch
+    interval hands it over in the middle of the governor's check), then be preempted by the receive
+    threads or other real-time work while holding it — and the stream, above them, would wait on a
+    thread below them (priority inversion: one run under foreign real-time load saw the governor's
+    periods take 178 ms at the median). The feeder never spins in ur_rtde during a stream (no command
+    waits for the script's status then), so up there it cannot starve the receive threads."""
+    if not is_realtime():
+        yield
+        return
+    raised = []
+    for tid in (0, *(c for c in companions if c is not None)):
+        try:
+            before = os.sched_getparam(tid).sched_priority
+            if os.sched_getscheduler(tid) == os.SCHED_FIFO and before < STREAM_PRIORITY:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(STREAM_PRIORITY))
+                raised.append((tid, before))
+        except OSError:      # refused, or the thread ended meanwhile: it stays where it was
+            continue
+    try:
+        yield
+    finally:
+        for tid, before in raised:
+            try:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(before))
+            except OSError:  # the thread ended meanwhile; never masks the block's own error
+                pass
 
 
 def boot_code(wanted: bool = True) -> str:
