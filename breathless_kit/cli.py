@@ -44,6 +44,11 @@ def register(sub):
     p.add_argument("paths", nargs="+", metavar="PATH",
                    help="a motif file, a folder of motifs, a trajectory (.csv/.txt/.npy) or a cue sheet")
     p.add_argument("--profile", default="stage", help="stage (default: next to a person) or ur5e (the hardware)")
+    p.add_argument("--safety", default="stage", metavar="CONFIG",
+                   help="the controller's safety configuration to stay inside, less its tolerances: a shipped "
+                        "name (default stage) or a YAML file with a safety: block")
+    p.add_argument("--limit-set", default="normal", choices=("normal", "reduced"),
+                   help="which of its limit sets applies (default normal)")
     p.add_argument("--json", action="store_true", help="print the findings as JSON (every span of every finding)")
     p.add_argument("--all", action="store_true", dest="all_spans",
                    help="list every span of every finding (and the findings that follow from a geometric one)")
@@ -114,12 +119,14 @@ def _is_sheet(path: Path) -> bool:
     return path.suffix.lower() == ".csv" and path.name.endswith(tab)
 
 
-def lint_path(path, profile="stage", all_spans: bool = False) -> list:
+def lint_path(path, profile="stage", all_spans: bool = False, safety="stage", limit_set="normal") -> list:
     """Lint one PATH; returns a list of ``(name, report, lines)``: one per file linted.
 
     ``report`` has ``ok`` and ``to_dict()``; ``lines`` are the readable lines to print (with
-    ``all_spans``, every span of every finding).
+    ``all_spans``, every span of every finding). ``safety``/``limit_set``: the controller's
+    configuration and limit set the lint keeps inside (:mod:`breathless_kit.safety.controller_limits`).
     """
+    sk = {"safety": safety, "limit_set": limit_set}
     from .motion.motif import load_motif, motif_files
     from .motion.trajectory import load_trajectory, trajectory_chunks
     from .safety.lint import lint_chunks, lint_motif
@@ -133,7 +140,7 @@ def lint_path(path, profile="stage", all_spans: bool = False) -> list:
         from .show.compile import lint_sheet
         from .show.sync import song_lines
 
-        rep = lint_sheet(path, profile=profile)
+        rep = lint_sheet(path, profile=profile, **sk)
         entry = {"path": str(path), "ok": rep.ok, "violations": [f.to_dict() for f in rep.safety.findings]}
         s = rep.overview
         head = f"{path}: {s.get('cues', '?')} cues, {s.get('total', '')}"
@@ -149,19 +156,19 @@ def lint_path(path, profile="stage", all_spans: bool = False) -> list:
         out = []
         for f in files:
             try:
-                out += lint_path(f, profile, all_spans)
+                out += lint_path(f, profile, all_spans, **sk)
             except UserError as e:
                 out.append((str(f), Unusable(str(f), str(e)), []))
         return out
     suffix = path.suffix.lower()
     if suffix in MOTIF_SUFFIXES:
-        report = lint_motif(load_motif(path), profile, source=str(path))
+        report = lint_motif(load_motif(path), profile, source=str(path), **sk)
     elif suffix in TRAJECTORY_SUFFIXES:
         recording = suffix == ".txt"
         report = lint_chunks(trajectory_chunks(path, allow_repeated_times=recording), profile,
                              recording=recording, source=str(path),   # in chunks: any length, bounded memory
                              trajectory=lambda: load_trajectory(path, allow_repeated_times=recording),
-                             tools=try_tool)   # the fix's clean / play --fit run on the take to check it
+                             tools=try_tool, **sk)   # the fix's clean / play --fit run on the take to check it
     else:
         raise UserError(f"{path}: cannot lint a {suffix or 'file without ending'}; give a motif (.yaml), "
                         "a trajectory (.csv, .txt, .npy) or a cue sheet (.xlsx or a folder of CSVs)")
@@ -193,6 +200,9 @@ def _cmd_lint(args) -> int:
     from .arm.profiles import get_profile
 
     get_profile(args.profile)  # a wrong name is a usage error (exit 2) before any work
+    from .safety.controller_limits import get_safety
+
+    args.safety = get_safety(args.safety)   # a missing or malformed configuration: exit 2, before any work
     if getattr(args, "fix", False):
         from .safety.cli import cmd_fix
 
@@ -200,7 +210,7 @@ def _cmd_lint(args) -> int:
     results = []
     for p in args.paths:
         try:
-            results += lint_path(p, args.profile, args.all_spans)
+            results += lint_path(p, args.profile, args.all_spans, args.safety, args.limit_set)
         except UserError as e:
             if len(args.paths) == 1:
                 raise    # one path, unusable: its message and exit 2, as for any command

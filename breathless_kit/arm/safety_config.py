@@ -6,7 +6,8 @@ momentum (kg·m/s), stopping time (s), stopping distance (m), tool speed and for
 speed and force (m/s, N) — and joint speed limits (rad/s); joint position ranges (rad); the
 payload and TCP offset as set on the pendant; safety planes (a point and an outward normal in
 the base frame; ``restrict: tool`` or ``tool_and_elbow``, or ``trigger_reduced``); and a tool
-orientation cone (an axis in the base frame and the largest angle from it).
+orientation cone (``tool_orientation: {axis: [x, y, z], angle: °}``: the tool flange's z axis
+stays within ``angle`` of ``axis``, in the base frame).
 
 The controller checks each limit with a tolerance (UR e-Series user manual, "Safety-related
 functions and interfaces"): :data:`TOLERANCE`. The kit stays that far inside every limit, so
@@ -180,10 +181,22 @@ def parse_safety_config(data, source: str = "<config>") -> SafetyConfig:
                             tuple(float(x) for x in n / np.linalg.norm(n)), restrict))
     if reduced is None and any(pl.restrict == "trigger_reduced" for pl in planes):
         p.add(field="safety.reduced", what="missing, but a plane triggers reduced mode; give the reduced limit set")
+    cone = None
+    if data.get("tool_orientation") is not None:
+        to = data["tool_orientation"]
+        axis = np.asarray(to.get("axis", []), dtype=float) if isinstance(to, dict) else np.zeros(0)
+        angle = to.get("angle") if isinstance(to, dict) else None
+        if axis.shape != (3,) or not np.linalg.norm(axis) > 0:
+            p.add(field="safety.tool_orientation.axis", what="expected a non-zero [x, y, z] in base (the cone's axis)")
+        elif isinstance(angle, bool) or not isinstance(angle, (int, float)) or not 0 < angle <= 180:
+            p.add(field="safety.tool_orientation.angle", what=f"expected the cone's half-angle in ° (0, 180], got {angle!r}")
+        else:
+            cone = (tuple(float(x) for x in axis / np.linalg.norm(axis)), math.radians(float(angle)))
     decide(p, UserError)
     return SafetyConfig(name=str(data.get("name", Path(source).stem)), source=str(data.get("source", "")),
                         normal=normal, reduced=reduced, payload=Payload(float(mass), tuple(float(c) for c in cog)),
-                        tcp=tuple(float(c) for c in data.get("tcp", [0.0, 0.0, 0.0])), planes=tuple(planes))
+                        tcp=tuple(float(c) for c in data.get("tcp", [0.0, 0.0, 0.0])), planes=tuple(planes),
+                        tool_cone=cone)
 
 
 def load_safety_config(name_or_path) -> SafetyConfig:

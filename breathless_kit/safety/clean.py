@@ -147,12 +147,14 @@ def smooth_path(t, q, max_deviation: float = 0.02, rate: float = RATE):
 
 
 def clean(t, q, max_deviation: float = 0.02, rate: float = RATE, profile="stage", stage=None, source=None,
-          hints: bool = True):
+          hints: bool = True, **safety):
     """:func:`clean_recording` plus a :class:`CleanInfo` describing what was done.
 
     Raises :class:`~breathless_kit.safety.retime.RetimeRefused` when a check that slowing
     cannot fix fails (position, self-collision, floor, stand, dancer zone). ``hints=False``: its
-    lints give the verdict alone (the lint checking its own "run clean" advice).
+    lints give the verdict alone (the lint checking its own "run clean" advice). ``safety``:
+    the controller's configuration for the retime and its lints (``safety``, ``limit_set``,
+    ``limits``; default the kit's stage configuration).
     """
     from .retime import retime
 
@@ -162,7 +164,7 @@ def clean(t, q, max_deviation: float = 0.02, rate: float = RATE, profile="stage"
     t_in = np.asarray(t, dtype=float).reshape(-1)
     q, turns = unwind(q, p.position)
     tu, qs, sigma, dev, aligned, readings = smooth_path(t, q, max_deviation, rate)
-    t2, q2, rinfo = retime(tu, qs, p, stage, rest=True, source=source, hints=hints)
+    t2, q2, rinfo = retime(tu, qs, p, stage, rest=True, source=source, hints=hints, **safety)
     t0 = float(t2[0])  # the output starts at 0; spans keep the recording's clock for their input times
     rinfo.spans = [dataclasses.replace(s, t_out_start=s.t_out_start - t0, t_out_end=s.t_out_end - t0,
                                        offset_before=s.offset_before - t0, offset_after=s.offset_after - t0)

@@ -44,7 +44,8 @@ def cmd_fix(args) -> int:
         raise UserError(f"{path}: no such file")
     out = check_output(args.output, "-o", MOTIF_SUFFIXES)
     try:
-        result = fix_motif(load_motif(path), args.profile)
+        sk = {"safety": getattr(args, "safety", "stage"), "limit_set": getattr(args, "limit_set", "normal")}
+        result = fix_motif(load_motif(path), args.profile, **sk)
     except RetimeRefused as e:
         if args.json:
             print(json.dumps({**e.report.to_dict(), "output": None, "stretch": None, "change": None}))
@@ -56,7 +57,7 @@ def cmd_fix(args) -> int:
     if not result.report.ok:
         report, why = result.report, f"{result.change}; nothing written"
     else:
-        report = write_fixed(result, out, args.profile)   # the verdict of the file as written
+        report = write_fixed(result, out, args.profile, **sk)   # the verdict of the file as written
         if not report.ok:
             why = (f"{result.change}, but {out} as written (its numbers rounded) still has the findings "
                    "above; nothing written")
@@ -70,9 +71,15 @@ def cmd_fix(args) -> int:
         return 1
     if args.json:
         print(json.dumps({**report.to_dict(), "path": str(path), "output": str(out),
-                          "stretch": result.stretch, "change": result.change}))
+                          "stretch": result.stretch, "change": result.change, "why": list(result.reasons)}))
     else:   # "clean" is the lint of the file just written, read back
-        print(f"{path}: {result.change}; wrote {out} (read back: clean, profile {args.profile})")
+        from .controller_limits import get_safety
+
+        cfg = get_safety(sk["safety"])
+        under = f", controller {cfg.name} ({sk['limit_set']})" if cfg is not None else ""
+        print(f"{path}: {result.change}; wrote {out} (read back: clean, profile {args.profile}{under})")
+        if result.reasons:
+            print(f"{path}: slowed because of {result.why}")
     return 0
 
 

@@ -22,20 +22,39 @@ which quantity binds.
 Derivatives are central differences on the samples (``np.gradient``, second order).
 All but the joint positions fall with speed: momentum ∝ speed, power ∝ speed³ (inertial)
 plus gravity's share, tool and elbow speed ∝ speed, stopping distance ∝ speed².
+
+Fast path (:class:`ControllerCheck`, what the lint runs on every sample of an 8-hour show):
+the full Newton–Euler pass costs tens of µs a sample in numpy, so each sample is first
+screened by upper bounds that need only the joint speeds and accelerations. A point P
+carried by joints 1..k moves at ``|v_P| ≤ Σᵢ |q̇ᵢ| ρᵢ(P)``, ``ρᵢ(P)`` a bound on its distance
+from joint i's axis over every pose (the largest distance over :data:`POSES` random poses,
+×1.05 + 5 mm: the distance is smooth in the joints, so the sampled maximum misses the true one
+by far less than that, and ``tests/test_lint_controller.py`` checks that the screen never clears
+a sample the exact pass would flag); its acceleration
+``|a_P| ≤ Σᵢ |q̈ᵢ| ρᵢ(P) + 3·W·Σᵢ |q̇ᵢ| ρᵢ(P)`` besides gravity (sums over the joints that
+move P, W = Σ|q̇ᵢ| over them: the axes' own turning and the centripetal terms); momentum
+``≤ Σⱼ mⱼ |v_cⱼ|``; a joint's torque ``≤ Gᵢ + Σ_{j beyond it} mⱼ ρᵢⱼ |a_cⱼ|`` (Gᵢ the most gravity
+asks of it over the same poses, the same ×1.05; 0 for the vertical base axis); power
+``≤ Σᵢ |τᵢ| |q̇ᵢ|``. Only samples whose bound reaches a limit less its tolerance get the
+exact pass (:func:`~breathless_kit.arm.dynamics.measures`), so the verdict is the exact one and
+the cost is that of the bounds wherever the arm is far from its limits (most of a show).
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..arm import dynamics
 from ..arm.controller import DT, PROTECTIVE_DECELERATION
-from ..arm.safety_config import SafetyConfig
-from ..arm.ur5e import EFFORT_LIMIT, JOINT_NAMES
+from ..arm.safety_config import TOLERANCE, LimitSet, SafetyConfig
+from ..arm.ur5e import DH_A, DH_D, EFFORT_LIMIT, JOINT_NAMES
 
 QUANTITIES = {"momentum": "kg·m/s", "power": "W", "tool_speed": "m/s", "elbow_speed": "m/s",
               "stopping_time": "s", "stopping_distance": "m", "torque": "N·m", "joint_speed": "rad/s"}
+GENERAL_KINDS = ("momentum", "power", "tool_speed", "elbow_speed", "stopping_time", "stopping_distance")
+"""The general limits the lint checks per sample (their limit set's value less the tolerance)."""
 
 
 def stopping(qd, speed) -> tuple[np.ndarray, np.ndarray]:
@@ -96,10 +115,12 @@ def _spans(t, over, value, kind, limit, limit_set, joint=None) -> list[LimitSpan
     return out
 
 
-def check_controller_limits(t, q, config: SafetyConfig, mode: str = "normal") -> list[LimitSpan]:
+def check_controller_limits(t, q, config: SafetyConfig, mode: str = "normal",
+                            limits: LimitSet | None = None) -> list[LimitSpan]:
     """Every span of ``(t, q)`` beyond the ``mode`` limit set of ``config`` less the controller's
-    tolerance, and every span of a joint torque beyond its rated torque."""
-    limits = config.limits(mode)
+    tolerance, and every span of a joint torque beyond its rated torque. ``limits``: the
+    :class:`LimitSet` to use instead of ``config.limits(mode)`` (``mode`` then only names it)."""
+    limits = config.limits(mode) if limits is None else limits
     got = controller_quantities(t, q, config)
     t = np.asarray(t, dtype=float).reshape(-1)
     out = []
@@ -110,3 +131,183 @@ def check_controller_limits(t, q, config: SafetyConfig, mode: str = "normal") ->
     for j, name in enumerate(JOINT_NAMES):
         out += _spans(t, tau[:, j] > EFFORT_LIMIT[j], tau[:, j], "torque", EFFORT_LIMIT[j], "rated", name)
     return sorted(out, key=lambda s: (s.t_start, s.kind))
+
+
+# --- the fast path: bounds first, the exact pass where they cannot clear a sample ----------------
+
+POSES = 4000
+"""Random poses (seeded) over which the screen's distances and gravity torques are maximised."""
+
+
+class Bounds:
+    """The constants of the screen (see the module docstring) for one payload and TCP offset:
+    ``tool`` (6,) and ``elbow`` (6,) m (ρᵢ of the TCP and of the elbow, 0 for joints that do not
+    move it), ``com`` (6 joints, 6 links) m (ρᵢⱼ of link j's centre of mass from joint i's axis,
+    0 for j < i), ``mass`` (6,) kg, ``momentum`` (6,) kg·m (Σⱼ mⱼ ρᵢⱼ), ``gravity`` (6,) N·m."""
+
+    def __init__(self, payload=dynamics.Payload(), tcp=(0.0, 0.0, 0.0)):
+        rng = np.random.default_rng(0)
+        q = rng.uniform(-np.pi, np.pi, (POSES, 6))
+        m = dynamics.arm_motion(q, np.zeros((POSES, 6)), None, payload)
+        tool = m.origin[:, 6] + np.einsum("nij,j->ni", m.rot[:, 5], np.asarray(tcp, dtype=float))
+        self.mass = m.mass
+
+        def far(p, i):                   # the largest distance of points p (N, 3) from joint i's axis
+            r = p - m.origin[:, i]
+            return float(np.linalg.norm(np.cross(m.axis[:, i], r), axis=1).max()) * 1.05 + 0.005
+
+        self.tool = np.array([far(tool, i) for i in range(6)])
+        self.elbow = np.array([far(m.origin[:, 2], i) if i < 2 else 0.0 for i in range(6)])
+        self.com = np.array([[far(m.com[:, j], i) if j >= i else 0.0 for j in range(6)] for i in range(6)])
+        self.momentum = self.com @ self.mass
+        g = np.abs(dynamics.inverse_dynamics(q, np.zeros((POSES, 6)), np.zeros((POSES, 6)), payload))
+        self.gravity = g.max(axis=0) * 1.05
+        self.gravity[0] = 0.0            # gravity has no moment about the vertical base axis
+
+
+DEFAULT_SAFETY = "stage"
+"""The configuration the lint checks when none is named: the kit's own (``arm/safety_configs/stage.yaml``)."""
+
+
+def get_safety(safety=DEFAULT_SAFETY):
+    """A :class:`SafetyConfig` from a config, a shipped name (``stage``) or a YAML path; None stays
+    None (no controller checks). Shipped configurations are read once."""
+    if safety is None or isinstance(safety, SafetyConfig):
+        return safety
+    from pathlib import Path
+
+    from ..arm.safety_config import load_safety_config
+
+    if Path(str(safety)).suffix:          # the artist's own file: read as it is now
+        return load_safety_config(safety)
+    return _load(str(safety))
+
+
+@functools.lru_cache(maxsize=16)
+def _load(name):
+    from ..arm.safety_config import load_safety_config
+
+    return load_safety_config(name)
+
+
+@functools.lru_cache(maxsize=8)
+def bounds(payload=dynamics.Payload(), tcp=(0.0, 0.0, 0.0)) -> Bounds:
+    """The :class:`Bounds` of a payload and TCP offset, made once."""
+    return Bounds(payload, tcp)
+
+
+class ControllerCheck:
+    """The controller's limits of one limit set, checked on blocks of samples (the lint's fast
+    path): :meth:`over` gives, per kind, the samples beyond the limit less its tolerance and their
+    exact values. ``limit_set`` names the set (``normal``/``reduced``); ``limits`` may be any
+    :class:`LimitSet` (the show passes the reduced one)."""
+
+    def __init__(self, config: SafetyConfig, limit_set: str = "normal", limits: LimitSet | None = None):
+        self.config = config
+        self.limit_set = limit_set
+        self.limits = config.limits(limit_set) if limits is None else limits
+        self.bounds = bounds(config.payload, tuple(config.tcp))
+        self.margin = {k: self.limits.margin(k) for k in GENERAL_KINDS}
+        self.joint_speed = np.asarray(self.limits.joint_speed, dtype=float) - TOLERANCE["joint_speed"]
+        self.exact = 0          # samples that needed the exact pass (for the benchmark)
+        self.screened = 0
+
+    def screen(self, qd, qdd) -> np.ndarray:
+        """(N,) True where the bounds cannot clear the sample: the exact pass must decide."""
+        b = self.bounds
+        w = np.abs(qd)
+        a = np.abs(qdd)
+        tool = w @ b.tool
+        elbow = w @ b.elbow
+        brake = w.max(axis=1) / PROTECTIVE_DECELERATION
+        m = self.margin
+        need = (tool > m["tool_speed"]) | (elbow > m["elbow_speed"]) | (w @ b.momentum > m["momentum"])
+        need |= DT + brake > m["stopping_time"]
+        need |= np.maximum(tool, elbow) * (DT + 0.5 * brake) > m["stopping_distance"]
+        # |a_cⱼ| ≤ Σ_{i≤j} aᵢ ρᵢⱼ + 3 W_j Σ_{i≤j} wᵢ ρᵢⱼ besides gravity, per link j (N, 6)
+        acc = a @ b.com + 3.0 * np.cumsum(w, axis=1) * (w @ b.com)
+        tau = (acc * b.mass) @ b.com.T + b.gravity              # (N, 6): Gᵢ + Σ_{j≥i} mⱼ ρᵢⱼ |a_cⱼ|
+        need |= (tau > EFFORT_LIMIT).any(axis=1)
+        need |= np.einsum("ij,ij->i", tau, w) > m["power"]
+        return need
+
+    def over(self, t, q, qd, qdd) -> list:
+        """``[(kind, joint or None, rows, values, limit)]`` for the samples of ``(q, q̇, q̈)`` (N, 6)
+        beyond a limit less its tolerance (rated torque for ``torque``, the limit set's joint speed
+        less 1.15 °/s for ``joint_speed``): ``rows`` indices into the block, ``values`` their
+        exact measures (SI units)."""
+        out = []
+        w = np.abs(qd)
+        for j in np.flatnonzero((w > self.joint_speed).any(axis=0)):
+            r = np.flatnonzero(w[:, j] > self.joint_speed[j])
+            out.append(("joint_speed", JOINT_NAMES[j], r, w[r, j], float(self.joint_speed[j])))
+        rows = np.flatnonzero(self.screen(qd, qdd))
+        self.screened += len(q)
+        self.exact += rows.size
+        if rows.size == 0:
+            return out
+        got = dynamics.measures(q[rows], qd[rows], qdd[rows], self.config.payload, self.config.tcp)
+        stop_t, tool_d = stopping(qd[rows], got["tool"])
+        _, elbow_d = stopping(qd[rows], got["elbow"])
+        values = {"momentum": got["momentum"], "power": got["power"], "tool_speed": got["tool"],
+                  "elbow_speed": got["elbow"], "stopping_time": stop_t,
+                  "stopping_distance": np.maximum(tool_d, elbow_d)}
+        for kind in GENERAL_KINDS:
+            sel = values[kind] > self.margin[kind]
+            if sel.any():
+                out.append((kind, None, rows[sel], values[kind][sel], self.margin[kind]))
+        tau = np.abs(got["torque"])
+        for j in np.flatnonzero((tau > EFFORT_LIMIT).any(axis=0)):
+            sel = tau[:, j] > EFFORT_LIMIT[j]
+            out.append(("torque", JOINT_NAMES[j], rows[sel], tau[sel, j], float(EFFORT_LIMIT[j])))
+        return out
+
+    def stretch(self, q, qd, qdd, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+        """Per sample: the local time stretch ×K that brings every controller limit (× ``scale``)
+        within reach, and the index of the driving one in :data:`STRETCH_CODES` (K ≤ 1: it passes).
+
+        K from how each quantity falls with a stretch: speeds, momentum ∝ 1/K; the braking part
+        of the stopping time ∝ 1/K; stopping distance ``v·DT/K + v·w/(2aK²)`` (its quadratic's
+        root); power ≤ P/K (its gravity share ∝ 1/K, the rest faster); a torque's inertial share
+        ∝ 1/K² over what gravity leaves of the rating (infinite when gravity alone takes it: a
+        ``holding_torque`` the retime refuses beforehand)."""
+        n = q.shape[0]
+        need = np.zeros(n)
+        code = np.zeros(n, dtype=np.int16)
+        w = np.abs(qd)
+        js = w / (self.joint_speed * scale)
+        j = np.argmax(js, axis=1)
+        need = js[np.arange(n), j]
+        code = j.astype(np.int16)
+        rows = np.flatnonzero(self.screen(qd, qdd))
+        if rows.size == 0:
+            return need, code
+        m = {k: v * scale for k, v in self.margin.items()}
+        qr, qdr, qddr = q[rows], qd[rows], qdd[rows]
+        got = dynamics.measures(qr, qdr, qddr, self.config.payload, self.config.tcp)
+        wmax = np.abs(qdr).max(axis=1)
+        brake = wmax / PROTECTIVE_DECELERATION
+        v = np.maximum(got["tool"], got["elbow"])
+        D = m["stopping_distance"]
+        a2 = v * brake / 2.0                              # D·K² − v·DT·K − v·w/(2a) = 0
+        k_dist = (v * DT + np.sqrt((v * DT) ** 2 + 4.0 * D * a2)) / (2.0 * D)
+        z = np.zeros_like(qr)
+        held = np.abs(dynamics.inverse_dynamics(qr, z, z, self.config.payload))
+        inertial = np.abs(got["torque"] - dynamics.inverse_dynamics(qr, z, z, self.config.payload))
+        room = EFFORT_LIMIT * scale - held
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k_tau = np.where(room > 0, np.sqrt(inertial / np.maximum(room, 1e-12)), np.inf).max(axis=1)
+        cand = np.stack([got["tool"] / m["tool_speed"], got["elbow"] / m["elbow_speed"],
+                         got["momentum"] / m["momentum"], got["power"] / m["power"],
+                         brake / max(m["stopping_time"] - DT, 1e-9), k_dist, k_tau], axis=1)
+        c = np.argmax(cand, axis=1)
+        k = cand[np.arange(rows.size), c]
+        better = k > need[rows]
+        need[rows[better]] = k[better]
+        code[rows[better]] = (6 + c[better]).astype(np.int16)
+        return need, code
+
+
+STRETCH_CODES = tuple(f"joint speed {j}" for j in JOINT_NAMES) + (
+    "tool speed", "elbow speed", "momentum", "power", "stopping time", "stopping distance", "torque")
+"""The limits :meth:`ControllerCheck.stretch` names, in its code order."""

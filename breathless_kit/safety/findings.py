@@ -21,20 +21,34 @@ from dataclasses import dataclass, field
 from ..core.errors import UserError
 from ..core.problems import Problem
 
+CONTROLLER_KINDS = ("joint_speed", "tool_speed", "elbow_speed", "momentum", "power", "stopping_time",
+                    "stopping_distance", "torque")
+"""The controller's own limits (its safety configuration, less its tolerance) that slowing fixes."""
+CONTROLLER_GEOMETRY = ("plane", "tool_orientation", "holding_torque")
+"""The controller's limits no timing can fix: a safety plane, the tool's orientation cone, a
+torque gravity alone asks of a joint (the pose or the payload)."""
+
 KINDS = ("position", "velocity", "acceleration", "jerk", "tcp_speed", "self_collision", "floor",
-         "stand", "dancer_zone", "discontinuity", "stale_samples", "workspace", "singularity")
+         "stand", "dancer_zone", "discontinuity", "stale_samples", "workspace", "singularity") \
+    + CONTROLLER_GEOMETRY + CONTROLLER_KINDS
 
 UNITS = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²", "jerk": "rad/s³",
          "tcp_speed": "m/s", "self_collision": "m", "floor": "m", "stand": "m", "dancer_zone": "m",
-         "discontinuity": "rad", "stale_samples": "samples", "workspace": "m", "singularity": "m"}
+         "discontinuity": "rad", "stale_samples": "samples", "workspace": "m", "singularity": "m",
+         "joint_speed": "rad/s", "tool_speed": "m/s", "elbow_speed": "m/s", "momentum": "kg·m/s",
+         "power": "W", "stopping_time": "s", "stopping_distance": "m", "torque": "N·m",
+         "holding_torque": "N·m", "plane": "m", "tool_orientation": "rad"}
 
 INPUT_KINDS = ("discontinuity", "stale_samples")
 """Findings about the input itself (where it starts, readings that repeat): fix these first."""
-GEOMETRY_KINDS = ("workspace", "singularity", "self_collision", "floor", "stand", "dancer_zone", "position")
+GEOMETRY_KINDS = ("workspace", "singularity", "self_collision", "floor", "stand", "dancer_zone",
+                  "position") + CONTROLLER_GEOMETRY
 """Where the arm goes: no timing can fix these."""
 SPEED_KINDS = ("velocity", "acceleration", "jerk", "tcp_speed")
-"""How fast it goes there: slowing down fixes these."""
-RANK = {**{k: 0 for k in INPUT_KINDS}, **{k: 1 for k in GEOMETRY_KINDS}, **{k: 2 for k in SPEED_KINDS}}
+"""How fast it goes there (the kit's profile): slowing down fixes these."""
+SLOWABLE_KINDS = SPEED_KINDS + CONTROLLER_KINDS
+"""Everything slowing down fixes: the profile's speeds and the controller's speed-bound limits."""
+RANK = {**{k: 0 for k in INPUT_KINDS}, **{k: 1 for k in GEOMETRY_KINDS}, **{k: 2 for k in SLOWABLE_KINDS}}
 """What to fix first: 0 input, 1 geometry, 2 speed (then by the time of the first span)."""
 
 
@@ -77,6 +91,8 @@ class Finding(Problem):
     spans: tuple = ()
     follows: str | None = None
     change: dict | None = field(default=None, compare=False)
+    limit_set: str | None = None
+    """A controller limit's set: ``normal``, ``reduced`` or ``rated`` (a joint's rated torque)."""
 
     @property
     def unit(self) -> str:
@@ -122,6 +138,8 @@ class Finding(Problem):
              "follows": self.follows, "change": self.change, "severity": self.severity}
         if self.kind == "tcp_speed":
             d["near_dancer"] = self.near_dancer
+        if self.limit_set is not None:
+            d["limit_set"] = self.limit_set
         return d
 
 
@@ -183,6 +201,8 @@ class Report:
     samples: int = 0
     duration: float = 0.0
     omitted: int = 0
+    safety: str | None = None
+    """The controller's configuration and limit set the lint kept inside (``stage normal``), or None."""
 
     @property
     def errors(self) -> list:
@@ -261,7 +281,8 @@ class Report:
     def summary(self, all_spans: bool = False) -> str:
         name = self.source or "trajectory"
         if self.ok and not self.findings:
-            return f"{name}: clean ({self.samples} samples, {self.duration:.1f} s, profile {self.profile})"
+            under = f", controller {self.safety}" if self.safety else ""
+            return f"{name}: clean ({self.samples} samples, {self.duration:.1f} s, profile {self.profile}{under})"
         n = len(self.findings)
         spans = self.spans()
         more = f" over {spans} span(s)" if spans > n else ""

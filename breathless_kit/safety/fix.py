@@ -1,7 +1,9 @@
 """The smallest change that makes a motif pass: ``breathless lint MOTIF --fix -o FIXED.yaml``.
 
-When only speed checks fail (velocity, acceleration, jerk, TCP speed), two changes can
-fix it, and :func:`fix_motif` writes the smaller:
+When only speed checks fail (velocity, acceleration, jerk, TCP speed, and the controller's
+limits that fall with speed: joint, tool and elbow speed, momentum, power, stopping time and
+distance, torque beyond what gravity alone asks), two changes can fix it, and
+:func:`fix_motif` writes the smaller (a controller limit names no one term: the stretch):
 
 - a uniform time stretch ×k: every freq ÷ k and decay ÷ k, duration × k
   (``Motif.variant(speed=1/k)``) — the motion's shape is kept, its tempo slows;
@@ -29,6 +31,7 @@ back over.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -39,6 +42,9 @@ from .lint import lint_motif
 from .retime import RetimeRefused, refusals
 
 _ORDER = {"velocity": 1, "acceleration": 2, "jerk": 3, "tcp_speed": 1}
+_STRETCH_ORDER = {**_ORDER, "joint_speed": 1, "tool_speed": 1, "elbow_speed": 1, "momentum": 1, "power": 1,
+                  "stopping_time": 1, "stopping_distance": 2, "torque": 2}
+"""How each slowable quantity falls with a stretch ×k (≈ 1/kⁿ): the first guess of the search."""
 
 
 @dataclass
@@ -52,6 +58,12 @@ class MotifFix:
     amplitude: float = 1.0
     """The named term's amplitude factor (1 when the fix is a stretch)."""
     term: tuple | None = None
+    reasons: tuple = ()
+    """Why: each finding of the motif as given, ``"momentum 24.1 kg·m/s (limit 22 kg·m/s, normal)"``."""
+
+    @property
+    def why(self) -> str:
+        return "; ".join(self.reasons)
 
 
 def _bisect(ok, lo, hi, tolerance):
@@ -74,6 +86,8 @@ def named_terms(motif, report, profile="stage", stage=None):
     for f in report.findings:
         if f.kind == "tcp_speed":
             names.add(tcp_term(motif, f, get_stage(stage)))
+        elif f.kind not in _ORDER:      # a controller limit: the whole arm's motion, no one term
+            names.add(None)
         elif f.kind in _ORDER:
             k = largest_term(motif, f.joint, _ORDER[f.kind], f.t_start, f.t_end)
             names.add(None if k is None else (f.joint, k))
@@ -95,7 +109,15 @@ def fix_motif(motif, profile="stage", tolerance: float = 0.001, **lint_kw) -> Mo
         return MotifFix(motif, 1.0, "nothing to fix", report)
     if refusals(report).findings:
         raise RetimeRefused(refusals(report))
-    hi = max((f.value / f.limit) ** (1.0 / _ORDER[f.kind]) for f in report.findings) * 1.02
+    reasons = tuple(dict.fromkeys(
+        f"{f.kind}{' ' + f.joint if f.joint else ''} {f.value:.3g} {f.unit} (limit {f.limit:.3g} {f.unit}"
+        f"{', ' + f.limit_set if f.limit_set else ''})" for f in report.findings))
+    fixed = _fix_motif(motif, profile, tolerance, report, lint_kw)
+    return dataclasses.replace(fixed, reasons=reasons) if fixed.stretch != 1.0 or fixed.amplitude != 1.0 else fixed
+
+
+def _fix_motif(motif, profile, tolerance, report, lint_kw) -> MotifFix:
+    hi = max(max(f.value / f.limit, 1.0) ** (1.0 / _STRETCH_ORDER[f.kind]) for f in report.findings) * 1.02
     quick = {**lint_kw, "hints": False}   # the search needs the verdict alone, not the advice
     while not lint_motif(_stretched(motif, hi), profile, **quick).ok:
         hi *= 1.1

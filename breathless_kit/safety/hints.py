@@ -29,7 +29,7 @@ import numpy as np
 
 from ..arm.controller import RATE
 from ..arm.ur5e import JOINT_NAMES
-from .findings import GEOMETRY_KINDS, SPEED_KINDS, UNITS, Finding, order, span_text
+from .findings import CONTROLLER_GEOMETRY, CONTROLLER_KINDS, GEOMETRY_KINDS, SPEED_KINDS, UNITS, Finding, order, span_text
 
 _ORDER = {"position": 0, "velocity": 1, "acceleration": 2, "jerk": 3}
 
@@ -278,11 +278,19 @@ def group(linter, report, relint):
         labels = causes(linter, kind, joint, links, 0.5 * (arr[:, 0] + arr[:, 1]), arr[:, :2])
         near = kind == "tcp_speed" and links == ("near_dancer",)
         detail = links if kind in ("tcp_speed", "discontinuity") else None
+        limit_set = None
+        if kind in CONTROLLER_KINDS or kind == "holding_torque":
+            limit_set, links = links[0], None
+        elif kind == "tool_orientation":
+            limit_set, links = None, None
         links = links if kind not in ("tcp_speed", "discontinuity") else None
         worse = np.argmin if kind in ("self_collision", "floor", "stand", "dancer_zone") else np.argmax
         for label in dict.fromkeys(labels):
             sel = np.array([lb == label for lb in labels])
-            raw.append((_finding(kind, joint, links, limit, arr[sel], worse, label, near), detail))
+            f = _finding(kind, joint, links, limit, arr[sel], worse, label, near)
+            if limit_set is not None:
+                f = dataclasses.replace(f, limit_set=limit_set)
+            raw.append((f, detail))
     motion = getattr(linter.motif, "motion", None)
     if motion is not None and hasattr(motion, "problems"):
         for kind, tag, spans, value, limit in motion.problems():
@@ -391,6 +399,8 @@ class Context:
         self.trajectory = getattr(linter, "trajectory", None)   # a plain trajectory's (t, q), or its loader
         self.tools = getattr(linter, "tools", None)             # runs clean / play --fit on it (.takes.try_tool)
         self.show = linter.causes is not None                   # a show's timeline: its cues advise themselves
+        self.safety_kw = {"safety": getattr(linter, "safety", None), "limit_set": getattr(linter, "limit_set", "normal"),
+                          "limits": getattr(getattr(linter, "controller", None), "limits", None)}
         self.duration = 0.0 if linter.t_first is None else linter.t_last - linter.t_first
         self.samples = linter.n
         self._fit: dict = {}
@@ -451,7 +461,28 @@ class Context:
             if edited is None:
                 self._checked[key] = None
             else:
-                self._checked[key] = self.relint(edited, self.profile, stage=self.stage, hints=False)
+                self._checked[key] = self.relint(edited, self.profile, stage=self.stage, hints=False,
+                                                 **self.safety_kw)
+        return self._checked[key]
+
+    def stretched(self, k: float):
+        """The lint (no hints) of the motif slowed down ×k (``--fix``'s uniform stretch), or None
+        when the checks' budget is spent. Done once per k."""
+        from ..core import limits
+
+        key = ("stretch", round(k, 4))
+        if key not in self._checked and len(self._checked) >= limits.MAX_FIX_CHECKS:
+            self.unchecked = True
+            return None
+        if key not in self._checked:
+            from ..core.errors import UserError
+
+            try:
+                slowed = self.motif.variant(speed=1.0 / k)
+            except (UserError, ValueError):
+                slowed = None
+            self._checked[key] = None if slowed is None else self.relint(
+                slowed, self.profile, stage=self.stage, hints=False, **self.safety_kw)
         return self._checked[key]
 
     def clears(self, f, change: dict, same_cause=False) -> bool:
@@ -490,7 +521,7 @@ class Context:
                 self._fit[tool] = None
             else:
                 self._checked[tool] = None
-                self._fit[tool] = self.tools(tool, self.trajectory, self.profile, self.stage)
+                self._fit[tool] = self.tools(tool, self.trajectory, self.profile, self.stage, **self.safety_kw)
         if self._fit[tool] is None:
             self.unchecked = True
         return self._fit[tool]
@@ -578,7 +609,42 @@ def describe(f) -> str:
                 f"{_when(f)}")
     if k == "stale_samples":
         return f"the same reading repeats up to {f.value:.0f} samples in a row {_when(f)} while the arm moves"
+    if k in CONTROLLER_KINDS or k in CONTROLLER_GEOMETRY:
+        return describe_controller(f)
     return f"{k} {_when(f)}"
+
+
+_CONTROLLER_NAMES = {"joint_speed": "speed", "tool_speed": "the tool's speed", "elbow_speed": "the elbow's speed",
+                     "momentum": "the robot's momentum", "power": "the robot's power",
+                     "stopping_time": "the stopping time", "stopping_distance": "the stopping distance",
+                     "torque": "torque"}
+
+
+def describe_controller(f) -> str:
+    """A controller limit's finding in words: the limit set, the value with its unit against the
+    configured limit less the controller's tolerance, the span."""
+    u = UNITS.get(f.kind, "")
+    if f.kind == "holding_torque":
+        return (f"{f.joint} must hold {_num(f.value, u, 1)} against gravity alone (rated {_num(f.limit, u, 0)}) "
+                f"{_when(f)}")
+    if f.kind == "torque":
+        return f"{f.joint} torque reaches {_num(f.value, u, 1)} (rated {_num(f.limit, u, 0)}) {_when(f)}"
+    if f.kind == "plane":
+        name, who = f.links
+        return (f"the {who} is {abs(f.value) * 1000:.0f} mm {'beyond' if f.value > 0 else 'inside'} safety plane "
+                f"{name!r} (the kit keeps {abs(f.limit) * 1000:.0f} mm inside it, the controller's tolerance) {_when(f)}")
+    if f.kind == "tool_orientation":
+        return (f"the tool points {math.degrees(f.value):.1f}° from the cone's axis (the kit keeps within "
+                f"{math.degrees(f.limit):.1f}°: the cone less 3°) {_when(f)}")
+    from ..arm.safety_config import TOLERANCE
+
+    name = _CONTROLLER_NAMES[f.kind]
+    who = f"{f.joint} {name}" if f.joint else name
+    tol = TOLERANCE["joint_speed" if f.kind == "joint_speed" else "speed" if f.kind.endswith("speed") else f.kind]
+    digits = 3 if u in ("s", "m") else 2
+    return (f"{who} reaches {_num(f.value, u, digits)} (the controller's {f.limit_set} limit "
+            f"{_num(f.limit + tol, u, digits)} less its tolerance {_num(tol, u, digits)}: {_num(f.limit, u, digits)}) "
+            f"{_when(f)}")
 
 
 def advise(f, ctx, detail=None, cause=None) -> Finding:
@@ -625,6 +691,10 @@ def _advice(f, ctx, detail):
                 "start with a safe transition (safety.transition / Robot.move_to)", None)
     if k == "stale_samples":
         return what, "run `breathless clean` on the recording (it drops the repeats)", None
+    if k in CONTROLLER_GEOMETRY:
+        return (what, _controller_geometry_fix(f), None)
+    if k in CONTROLLER_KINDS and motif is not None:
+        return (what, *_controller_stretch(f, ctx))
     if motif is None:
         return (what, *_trajectory_fix(f, ctx))
     motion = getattr(motif, "motion", None)
@@ -633,6 +703,40 @@ def _advice(f, ctx, detail):
     if motion is not None:
         return _keys_advice(f, ctx, what, motion)
     return _sinusoid_advice(f, ctx, what)
+
+
+def _controller_geometry_fix(f) -> str:
+    """What no timing can fix in the controller's limits: refused, never retimed."""
+    if f.kind == "holding_torque":
+        return ("slowing cannot fix it (gravity does not fall with speed): hold the arm less far out there "
+                "(fold the elbow, lift the shoulder), or lighten the payload")
+    if f.kind == "plane":
+        return "slowing cannot fix it: keep the arm on the allowed side there (change the pose), or move the plane on the pendant"
+    return "slowing cannot fix it: turn the wrist so the tool stays within the cone, or widen it on the pendant"
+
+
+_STRETCH_ORDER = {"joint_speed": 1, "tool_speed": 1, "elbow_speed": 1, "momentum": 1, "power": 1,
+                  "stopping_time": 1, "stopping_distance": 2, "torque": 2}
+"""How each controller quantity falls with a time stretch ×k (≈ 1/kⁿ; power's gravity share ∝ 1/k)."""
+
+
+def _controller_stretch(f, ctx):
+    """``(fix, change)`` for a controller limit of a motif: the uniform time stretch that clears it,
+    tried on a copy (the motif slowed ×k, linted); ``--fix`` finds the smallest."""
+    from ..core import limits
+
+    if ctx.show:
+        return "", None            # a cue's speed: is written by the show's lint
+    if ctx.motif.duration > limits.MAX_FIX_SECONDS:
+        ctx.unchecked = True
+        return FIX_TOOL, None
+    k0 = max(f.value / max(f.limit, 1e-9), 1.0) ** (1.0 / _STRETCH_ORDER[f.kind])
+    for extra in (1.02, 1.15, 1.5, 2.5):
+        k = math.ceil(k0 * extra * 100) / 100
+        rep = ctx.stretched(k)
+        if rep is not None and not any(g.kind == f.kind and g.joint == f.joint for g in rep.findings):
+            return (f"slow the motif down ×{k:.2f} (checked: that stretch clears it); {FIX_TOOL}"), None
+    return _not_found("slowing the whole motif down up to ×" f"{math.ceil(k0 * 2.5 * 100) / 100:.2f}"), None
 
 
 def _trajectory_fix(f, ctx):
@@ -651,7 +755,7 @@ def _trajectory_fix(f, ctx):
         who = "the dancer moved" if ctx.recording else "the trajectory takes"
         return (f"re-teach: {who} {f.joint} past its range at {span} (it spans "
                 f"{ctx.q_min[j]:.2f}…{ctx.q_max[j]:.2f} rad, more than a turn fits within ±{f.limit:.2f} rad)"), None
-    if k in SPEED_KINDS:
+    if k in SPEED_KINDS or k in CONTROLLER_KINDS:
         if ctx.show:
             return "", None        # a cue's own terms (tempo, speed:) are written by the show's lint
         words = ("`breathless clean` slows the recording only where needed" if ctx.recording

@@ -25,7 +25,14 @@ their steps differ by no more than their own rounding.
 
 Checks: position, velocity, acceleration, jerk, TCP speed (slower near the dancer
 zone), self-collision, floor, stand, dancer zone (see :mod:`.geometry`),
-discontinuity (the first sample against ``start``), stale samples. Consecutive
+discontinuity (the first sample against ``start``), stale samples; and the controller's own
+safety configuration (``safety=``, default the kit's ``stage.yaml``; one limit set, ``normal``
+unless told): momentum, power, tool and elbow speed, stopping time and distance, joint speed
+and torque, each its limit less the controller's tolerance (:mod:`.controller_limits`, on
+central differences of the samples; a sample's verdict waits for the two samples after it),
+a torque that gravity alone asks (``holding_torque``: no speed fixes it), and, when the
+configuration has them, its safety planes (tool, elbow) and tool orientation cone — geometry:
+refused, never retimed. Consecutive
 violating samples make one span; the spans of one check, joint (or link pair) and cause
 (the sinusoid term, key, path or cue behind them, :func:`.hints.causes`) make one
 finding, ordered root cause first, whose fix names a change the lint has verified on a
@@ -42,6 +49,7 @@ from ..arm.profiles import get_profile
 from ..arm.stage import get_stage
 from ..arm.ur5e import JOINT_NAMES
 from ..core.errors import TrajectoryError
+from .controller_limits import ControllerCheck, get_safety
 from .findings import Report
 from .geometry import clearances, tcp_positions
 
@@ -165,8 +173,14 @@ class Linter:
     """
 
     def __init__(self, profile="stage", *, stage=None, start=None, recording=False, motif=None,
-                 source=None, hints=True, causes=None, precision="auto", trajectory=None, tools=None):
+                 source=None, hints=True, causes=None, precision="auto", trajectory=None, tools=None,
+                 safety="stage", limit_set="normal", limits=None):
         self.profile = get_profile(profile)
+        self.safety = get_safety(safety)
+        """The controller's safety configuration (a :class:`SafetyConfig`; None: not checked)."""
+        self.limit_set = limit_set
+        self.controller = None if self.safety is None else ControllerCheck(self.safety, limit_set, limits)
+        self._ctl_done = 0        # samples whose controller verdict is given (global index)
         self.trajectory = trajectory  # the whole (t, q), or a loader of it: the lint retimes it to check --fit
         self.tools = tools            # (tool, trajectory, profile, stage) → a trial (.takes.try_tool; passed in)
         self.hints = hints        # False: findings without what/fix (the verifying lint of a hint)
@@ -217,10 +231,13 @@ class Linter:
         q32 = q.astype(np.float32)  # geometry in float32: ~1e-6 m, and trig many times faster
         pe = np.concatenate([self.tail_p, tcp_positions(q32, self.stage.tool_length).astype(float)])
         self._tcp_speed(te, pe, h, ge)
+        self._controller(te, qe, ge, final=False)
         self._geometry(t, q32, g0)
+        if self.safety is not None and (self.safety.planes or self.safety.tool_cone):
+            self._planes(t, q, g0)
         if self.motif is None:   # a motif's samples are computed, never stale readings
             self._stale(t, q, g0)
-        keep = min(3 * max(m for m, _ in self._stencils), te.shape[0])   # the widest stencil's history
+        keep = min(max(3 * max(m for m, _ in self._stencils), 6), te.shape[0])   # the widest stencil's history
         self.tail_t, self.tail_q, self.tail_p = te[-keep:], qe[-keep:], pe[-keep:]
         self.n += t.size
         self.t_last = float(t[-1])
@@ -314,6 +331,69 @@ class Linter:
                 self.spans.add(("tcp_speed", None, ("near_dancer",) if is_near else None, lim),
                                r[sel] + 1 + ge, speed[sel], te[r[sel]], te[r[sel] + 1])
 
+    def _controller(self, te, qe, ge, final):
+        """The controller's limits (:class:`~.controller_limits.ControllerCheck`) on the samples
+        whose central differences are complete (all of them when ``final``)."""
+        if self.controller is None or te.size < 2:
+            return
+        lo = max(self._ctl_done - ge, 0)
+        hi = te.size if final else te.size - 2
+        if hi <= lo:
+            return
+        order = 2 if te.size >= 3 else 1
+        a = max(lo - 2, 0)
+        b = min(hi + 2, te.size)
+        tt, qq = te[a:b], qe[a:b]
+        qd = np.gradient(qq, tt, axis=0, edge_order=order if tt.size >= 3 else 1)
+        qdd = np.gradient(qd, tt, axis=0, edge_order=order if tt.size >= 3 else 1)
+        r0, r1 = lo - a, hi - a
+        tr, qr, qdr, qddr = tt[r0:r1], qq[r0:r1], qd[r0:r1], qdd[r0:r1]
+        for kind, joint, rows, values, limit in self.controller.over(tr, qr, qdr, qddr):
+            key = ("rated",) if kind == "torque" else (self.limit_set,)
+            if kind == "torque":
+                from ..arm.dynamics import inverse_dynamics
+
+                j = JOINT_NAMES.index(joint)
+                z = np.zeros((rows.size, 6))
+                held = np.abs(inverse_dynamics(qr[rows], z, z, self.safety.payload)[:, j]) > limit
+                if held.any():
+                    g = rows[held] + lo + ge
+                    self.spans.add(("holding_torque", joint, ("rated",), limit), g, values[held], te[g - ge], te[g - ge])
+                rows, values = rows[~held], values[~held]
+                if rows.size == 0:
+                    continue
+            g = rows + lo + ge
+            self.spans.add((kind, joint, key, limit), g, values, te[g - ge], te[g - ge])
+        self._ctl_done = hi + ge
+
+    def _planes(self, t, q, g0):
+        """The configuration's safety planes (tool; tool and elbow) and tool orientation cone, each
+        kept the controller's tolerance inside (40 mm, 3°)."""
+        from ..arm.safety_config import TOLERANCE
+        from ..arm.ur5e import dh_frames
+
+        frames = dh_frames(q)
+        tool = frames[5][:, :3, 3] + np.einsum("nij,j->ni", frames[5][:, :3, :3], np.asarray(self.safety.tcp, float))
+        elbow = frames[1][:, :3, 3]
+        tol = TOLERANCE["plane"]
+        for plane in self.safety.planes:
+            if plane.restrict == "trigger_reduced":
+                continue
+            points = (("tool", tool),) + ((("elbow", elbow),) if plane.restrict == "tool_and_elbow" else ())
+            for who, p in points:
+                d = (p - np.asarray(plane.point)) @ np.asarray(plane.normal)
+                r = np.flatnonzero(d > -tol)
+                if r.size:
+                    self.spans.add(("plane", None, (plane.name, who), -tol), r + g0, d[r], t[r], t[r])
+        if self.safety.tool_cone is not None:
+            axis, angle = self.safety.tool_cone
+            z = frames[5][:, :3, 2]
+            ang = np.arccos(np.clip(z @ (np.asarray(axis, float) / np.linalg.norm(axis)), -1.0, 1.0))
+            lim = angle - TOLERANCE["tool_orientation"]
+            r = np.flatnonzero(ang > lim)
+            if r.size:
+                self.spans.add(("tool_orientation", None, ("tool",), lim), r + g0, ang[r], t[r], t[r])
+
     def _positions(self, t, q, g0):
         lim = self.profile.position
         bad = np.abs(q) > lim
@@ -397,9 +477,12 @@ class Linter:
         # (a reading still held at the end is a pose at rest, not a stale reading)
         from .hints import group
 
+        if self.controller is not None and self.tail_t.size:   # the last samples' verdicts
+            self._controller(self.tail_t, self.tail_q, self.n - self.tail_t.size, final=True)
         dur = 0.0 if self.t_first is None else self.t_last - self.t_first
         report = Report(findings=[], source=self.source, profile=self.profile.name, samples=self.n,
-                        duration=dur, omitted=self.spans.omitted)
+                        duration=dur, omitted=self.spans.omitted,
+                        safety=None if self.safety is None else f"{self.safety.name} {self.limit_set}")
         return group(self, report, lint_motif)
 
 

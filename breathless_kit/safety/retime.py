@@ -61,7 +61,8 @@ import numpy as np
 from ..arm.controller import RATE
 from ..core.errors import TrajectoryError
 from ..arm.ur5e import JOINT_NAMES
-from .findings import Report, SafetyError
+from .controller_limits import STRETCH_CODES, ControllerCheck, get_safety
+from .findings import SLOWABLE_KINDS, Report, SafetyError
 from .geometry import tcp_positions
 from ..arm.profiles import get_profile
 from ..arm.stage import get_stage
@@ -78,7 +79,9 @@ PAD = 3  # samples each finding is widened by (the finite-difference stencil)
 MAX_ROUNDS = 40
 
 _LIMITS = tuple(f"{kind} {j}" for kind in ("velocity", "acceleration", "jerk") for j in JOINT_NAMES) + (
-    "tcp_speed", "tcp_speed near the dancer", "rest ramp")
+    "tcp_speed", "tcp_speed near the dancer", "rest ramp") + tuple(f"controller {c}" for c in STRETCH_CODES)
+_CONTROLLER_CODE = 21
+"""Codes from here on are the controller's limits (:data:`~.controller_limits.STRETCH_CODES`)."""
 
 
 class RetimeRefused(SafetyError):
@@ -162,7 +165,7 @@ def _limit_arrays(profile, scale):
             p.tcp_speed * scale, p.tcp_speed_near_dancer * scale)
 
 
-def _needs_block(q, dt, lims, stage, steps=None):
+def _needs_block(q, dt, lims, stage, steps=None, controller=None, scale=PLAN):
     """Per sample of ``q`` (n, 6): the stretch the speed checks ask for (≤ 1 means it passes)
     and the code of the driving limit (index into ``_LIMITS``). Each finite difference is
     charged to every sample of its stencil. ``steps``: per order ``(m, tol)`` of
@@ -200,10 +203,20 @@ def _needs_block(q, dt, lims, stage, steps=None):
             better = k > need[sl]
             need[sl] = np.where(better, k, need[sl])
             code[sl] = np.where(better, c, code[sl])
+    if controller is not None and n >= 3:   # the controller's limits, on central differences
+        qd = np.gradient(q, dt, axis=0, edge_order=2)
+        qdd = np.gradient(qd, dt, axis=0, edge_order=2)
+        k, c = controller.stretch(q, qd, qdd, scale)
+        for shift in (-2, -1, 0, 1, 2):            # charged to the samples of its stencil
+            lo, hi = max(shift, 0), n + min(shift, 0)
+            src = slice(lo - shift, hi - shift)
+            better = k[src] > need[lo:hi]
+            need[lo:hi] = np.where(better, k[src], need[lo:hi])
+            code[lo:hi] = np.where(better, c[src] + _CONTROLLER_CODE, code[lo:hi])
     return need, code
 
 
-def needs(q, dt, profile, stage, scale=PLAN, lo=0, hi=None, steps=None):
+def needs(q, dt, profile, stage, scale=PLAN, lo=0, hi=None, steps=None, controller=None):
     """:func:`_needs_block` over ``q[lo:hi]`` in blocks (bounded memory), stencils across blocks."""
     hi = q.shape[0] if hi is None else hi
     lims = _limit_arrays(profile, scale)
@@ -213,7 +226,7 @@ def needs(q, dt, profile, stage, scale=PLAN, lo=0, hi=None, steps=None):
     for a in range(lo, hi, BLOCK):
         b = min(a + BLOCK, hi)
         a0 = max(a - width, lo)
-        nd, cd = _needs_block(q[a0:b], dt, lims, stage, steps)
+        nd, cd = _needs_block(q[a0:b], dt, lims, stage, steps, controller, scale)
         cur = need[a0 - lo:b - lo]
         better = nd > cur
         need[a0 - lo:b - lo] = np.where(better, nd, cur)
@@ -478,13 +491,14 @@ def _is_uniform(t):
 
 def refusals(report: Report) -> Report:
     """The findings of ``report`` that slowing cannot fix (a :class:`Report` of those alone)."""
-    keep = [f for f in report.findings if f.kind not in SPEED_KINDS]
+    keep = [f for f in report.findings if f.kind not in SLOWABLE_KINDS]
     return Report(findings=keep, source=report.source, profile=report.profile, samples=report.samples,
                   duration=report.duration, omitted=0 if len(keep) == len(report.findings) else report.omitted)
 
 
 def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: float = 0.5, source=None,
-           recording: bool = False, precision="auto", hints: bool = True):
+           recording: bool = False, precision="auto", hints: bool = True, safety="stage", limit_set="normal",
+           limits=None):
     """Slow ``(t, q)`` down only where a speed-dependent check fails; see the module docstring.
 
     Parameters
@@ -497,6 +511,9 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
     max_blend : longest blend (s of output time) on either side of a slowed span
     precision : the rounding step of ``q`` (rad); ``"auto"`` estimates it from the data (a file
         written with 6 decimals: 1e-6), so rounding is not retimed as jerk (see :mod:`.lint`)
+    safety, limit_set, limits : the controller's configuration and limit set, as for :func:`lint`
+        (momentum, power, tool/elbow speed, stopping time/distance, joint speed and torque are
+        slowed for too; a torque gravity alone asks is refused)
     hints : the lints before and after write their fixes (False: the verdict alone, what the
         lint asks for when it tries this retime to check its own ``--fit`` advice)
 
@@ -525,12 +542,14 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
 
     delta = file_precision(q) if precision == "auto" else float(precision)
     steps = stencils(delta, dt, p)
-    before = lint(t, q, p, stage=st, recording=recording, source=source, precision=delta, hints=hints)
+    sk = {"safety": get_safety(safety), "limit_set": limit_set, "limits": limits}
+    controller = None if sk["safety"] is None else ControllerCheck(sk["safety"], limit_set, limits)
+    before = lint(t, q, p, stage=st, recording=recording, source=source, precision=delta, hints=hints, **sk)
     refused = refusals(before)
     if refused.findings:
         raise RetimeRefused(refused)
     n = t.size
-    need, code = needs(q, dt, p, st, steps=steps)
+    need, code = needs(q, dt, p, st, steps=steps, controller=controller)
     pad = 3 * max(m for m, _ in steps)   # the widest stencil, samples (3 at full precision)
     if rest not in (False, True, "start", "end", "both"):
         raise ValueError(f"rest must be False, True, 'start', 'end' or 'both', got {rest!r}")
@@ -562,7 +581,7 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
         fixes = False
         for lo, hi in regions:
             lo, hi = max(lo, 0), min(hi, law.last + 1)
-            nd, cd = needs(q2, dt, p, st, lims_check, lo, hi, steps)
+            nd, cd = needs(q2, dt, p, st, lims_check, lo, hi, steps, controller)
             badj = np.flatnonzero(nd > 1.0)
             if badj.size == 0:
                 continue
@@ -589,7 +608,7 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
             raise TrajectoryError(f"{name}: could not retime within {MAX_ROUNDS} rounds; "
                                   "please report this recording")
     t2 = t[0] + np.arange(law.last + 1) * dt
-    report = lint(t2, q2, p, stage=st, source=source, precision=delta, hints=hints)
+    report = lint(t2, q2, p, stage=st, source=source, precision=delta, hints=hints, **sk)
     if not report.ok:
         raise SafetyError(report)
     spans = []

@@ -45,18 +45,19 @@ class FitTrial:
                             "spans": len(self.info.spans)}}
 
 
-def try_tool(tool: str, trajectory, profile, stage) -> FitTrial:
-    """Run ``tool`` on ``trajectory`` (``(t, q)`` or a loader of it) with ``profile`` and ``stage``."""
+def try_tool(tool: str, trajectory, profile, stage, **safety) -> FitTrial:
+    """Run ``tool`` on ``trajectory`` (``(t, q)`` or a loader of it) with ``profile`` and ``stage``
+    (and the lint's controller configuration: ``safety``, ``limit_set``, ``limits``)."""
     from ..core.errors import UserError
 
     try:
         t, q = trajectory() if callable(trajectory) else trajectory
         t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
         if tool == "clean" or (t.size > 2 and np.ptp(np.diff(t)) > 1e-6):   # what clean and play do first
-            _, info = clean(t, q, profile=profile, stage=stage, hints=False)
+            _, info = clean(t, q, profile=profile, stage=stage, hints=False, **safety)
             info = info.retime
         else:
-            _, _, info = retime(t - t[0], q, profile, stage, hints=False)
+            _, _, info = retime(t - t[0], q, profile, stage, hints=False, **safety)
     except RetimeRefused as e:
         return FitTrial(tool, refused=tuple(dict.fromkeys(g.kind for g in e.report.findings)))
     except SafetyError as e:          # retimed, and still failing

@@ -444,7 +444,7 @@ def _cue_causes(show):
     return causes
 
 
-def _cue_motif_lint(show, k, profile, args=None, tempo_fixed=None):
+def _cue_motif_lint(show, k, profile, args=None, tempo_fixed=None, sk=None):
     """``(report, choice)``: the lint (no hints) of cue ``k``'s body as the show would play it with its
     Args changed to ``args`` or its motif's ``tempo_fixed`` set (the sheet's variant, the song's tempo
     or the division of it :func:`~breathless_kit.show.sync.follow_song` then chooses, the fades), and
@@ -472,7 +472,7 @@ def _cue_motif_lint(show, k, profile, args=None, tempo_fixed=None):
     cue, choice = follow_song(cue, grid, profile)
     played = dataclasses.replace(plan, cue=cue, tempo=choice)   # as the show plays it
     t = np.arange(int(round(plan.body_duration * show.rate)) + 1) / show.rate
-    return lint(t, played.body(t), profile, hints=False), choice
+    return lint(t, played.body(t), profile, hints=False, **(sk or {})), choice
 
 
 def _plays(name: str, choice, song: str) -> str:
@@ -493,7 +493,7 @@ def _plays(name: str, choice, song: str) -> str:
             f"profile ({choice.exceeded})")
 
 
-def _cue_advice(show, f, profile, memo):
+def _cue_advice(show, f, profile, memo, sk=None):
     """A motion finding in a cue, advised in the cue's terms: what the cue plays (its song's tempo, half-
     time or a quarter of it, or its own tempo where no division of the song's is safe), and the fixes
     a cue has — ``tempo_fixed: true`` in the motif file (only where the cue follows its song: it then
@@ -501,8 +501,9 @@ def _cue_advice(show, f, profile, memo):
     cue's body as the show would play it. Never ``play --fit``: that is for a trajectory file."""
     import dataclasses
 
-    from ..safety.findings import SPEED_KINDS
+    from ..safety.findings import SLOWABLE_KINDS as SPEED_KINDS   # the profile's speeds and the controller's
 
+    sk = sk or {}
     k = show.cue_at(0.5 * (f.t_start + f.t_end))
     plan = show.plans[k]
     cue, sheet_cue = plan.cue, show.sheet.cues[k]
@@ -520,7 +521,7 @@ def _cue_advice(show, f, profile, memo):
             return False, None
         if key not in memo:
             try:
-                memo[key] = _cue_motif_lint(show, k, profile, **change)
+                memo[key] = _cue_motif_lint(show, k, profile, sk=sk, **change)
             except UserError:
                 memo[key] = (None, None)
         rep, choice = memo[key]
@@ -532,7 +533,8 @@ def _cue_advice(show, f, profile, memo):
     where = f"Material tab row {sheet_cue.material.row}"
     fixes, change, unchecked = [], None, []
     choice = plan.tempo
-    order = {"velocity": 1, "acceleration": 2, "jerk": 3, "tcp_speed": 1}[f.kind]
+    order = {"velocity": 1, "acceleration": 2, "jerk": 3, "tcp_speed": 1, "stopping_distance": 2,
+             "torque": 2}.get(f.kind, 1)
     factor = (f.value / f.limit) ** (1.0 / order)   # how much slower the motion must be
     if choice is not None:
         what = f"{f.what}: " + _plays(name, choice, cue.music.name)
@@ -595,28 +597,34 @@ def _one_speed_per_cue(findings, memo):
     return findings
 
 
-def lint_show(show: CompiledShow, profile="stage", chunk_seconds: float = 20.0) -> ShowReport:
+def lint_show(show: CompiledShow, profile="stage", chunk_seconds: float = 20.0, safety="stage",
+              limit_set="normal", limits=None) -> ShowReport:
     """Lint the whole timeline in chunks (bounded memory) plus the show-level checks; a motion
-    finding is one per cue and cause, advised in the cue's terms."""
+    finding is one per cue and cause, advised in the cue's terms. ``safety``, ``limit_set``,
+    ``limits``: the controller's configuration and limit set (:class:`~breathless_kit.safety.Linter`)."""
     import dataclasses
 
     from ..safety import lint_chunks
 
+    if safety == "stage" and show.safety is not None:   # the default: the configuration the show was compiled with
+        safety = show.safety
+    sk = {"safety": safety, "limit_set": limit_set, "limits": limits}
     report = lint_chunks(show.chunks(chunk_seconds), profile=profile, start=show.plans[0].entry[1][0]
-                         if show.plans else None, causes=_cue_causes(show))
+                         if show.plans else None, causes=_cue_causes(show), **sk)
     memo: dict = {}
-    findings = [_cue_advice(show, f, profile, memo) if show.plans else f for f in report.findings]
+    findings = [_cue_advice(show, f, profile, memo, sk) if show.plans else f for f in report.findings]
     findings = _one_speed_per_cue(findings, memo)
     return ShowReport(findings=order(findings) + list(show.findings), source=show.sheet.source,
                       profile=report.profile, samples=report.samples, duration=report.duration,
                       omitted=report.omitted, overview=show.summary(), _plans=show.plans)
 
 
-def lint_sheet(path, profile="stage", safety=None) -> ShowReport:
+def lint_sheet(path, profile="stage", safety="stage", limit_set="normal") -> ShowReport:
     """``breathless lint SHEET``: load, compile and lint a cue sheet; ``report.ok`` and ``report.lines()``.
-    ``safety``: the controller's configuration its reduced-mode cues are checked against."""
+    ``safety``: the controller's configuration — the whole timeline kept inside its ``limit_set``
+    (normal unless told), its reduced-mode cues checked against its reduced set."""
     show = compile_show(load_sheet(path), profile=profile, safety=safety)
-    return lint_show(show, profile=profile)
+    return lint_show(show, profile=profile, safety=safety, limit_set=limit_set)
 
 
 def require_clean(report: ShowReport):
