@@ -202,15 +202,28 @@ class ControllerCheck:
     exact values. ``limit_set`` names the set (``normal``/``reduced``); ``limits`` may be any
     :class:`LimitSet` (the show passes the reduced one)."""
 
-    def __init__(self, config: SafetyConfig, limit_set: str = "normal", limits: LimitSet | None = None):
+    def __init__(self, config: SafetyConfig, limit_set: str = "normal", limits: LimitSet | None = None,
+                 share: float = 1.0):
         self.config = config
         self.limit_set = limit_set
         self.limits = config.limits(limit_set) if limits is None else limits
         self.bounds = bounds(config.payload, tuple(config.tcp))
-        self.margin = {k: self.limits.margin(k) for k in GENERAL_KINDS}
-        self.joint_speed = np.asarray(self.limits.joint_speed, dtype=float) - TOLERANCE["joint_speed"]
+        self.share = share
+        """How much of the controller's tolerance to keep: 1 (the lint, the retime, the planner) or ½
+        (the governor: never stricter than the lint on what it passed, still short of the controller)."""
+        self.margin = {k: getattr(self.limits, k) - share * (getattr(self.limits, k) - self.limits.margin(k))
+                       for k in GENERAL_KINDS}
+        self.joint_speed = np.asarray(self.limits.joint_speed, dtype=float) - share * TOLERANCE["joint_speed"]
         self.exact = 0          # samples that needed the exact pass (for the benchmark)
         self.screened = 0
+        self.joint_speed_checked = np.ones(6, dtype=bool)
+        """Joints whose speed this check judges; :meth:`within_profile` drops the joints a profile's
+        velocity limit already holds tighter (its finding would repeat the profile's)."""
+
+    def within_profile(self, velocity) -> "ControllerCheck":
+        """Leave the joint speeds to a profile whose velocity limits (6,) rad/s are at or below these."""
+        self.joint_speed_checked = np.asarray(velocity, dtype=float) > self.joint_speed
+        return self
 
     def screen(self, qd, qdd) -> np.ndarray:
         """(N,) True where the bounds cannot clear the sample: the exact pass must decide."""
@@ -238,7 +251,7 @@ class ControllerCheck:
         exact measures (SI units)."""
         out = []
         w = np.abs(qd)
-        for j in np.flatnonzero((w > self.joint_speed).any(axis=0)):
+        for j in np.flatnonzero((w > self.joint_speed).any(axis=0) & self.joint_speed_checked):
             r = np.flatnonzero(w[:, j] > self.joint_speed[j])
             out.append(("joint_speed", JOINT_NAMES[j], r, w[r, j], float(self.joint_speed[j])))
         rows = np.flatnonzero(self.screen(qd, qdd))
@@ -275,7 +288,7 @@ class ControllerCheck:
         need = np.zeros(n)
         code = np.zeros(n, dtype=np.int16)
         w = np.abs(qd)
-        js = w / (self.joint_speed * scale)
+        js = w / (self.joint_speed * scale) * self.joint_speed_checked
         j = np.argmax(js, axis=1)
         need = js[np.arange(n), j]
         code = j.astype(np.int16)

@@ -119,11 +119,11 @@ def fix_motif(motif, profile="stage", tolerance: float = 0.001, **lint_kw) -> Mo
 def _fix_motif(motif, profile, tolerance, report, lint_kw) -> MotifFix:
     hi = max(max(f.value / f.limit, 1.0) ** (1.0 / _STRETCH_ORDER[f.kind]) for f in report.findings) * 1.02
     quick = {**lint_kw, "hints": False}   # the search needs the verdict alone, not the advice
-    while not lint_motif(_stretched(motif, hi), profile, **quick).ok:
+    while not lint_motif(stretched(motif, hi), profile, **quick).ok:
         hi *= 1.1
         if hi > 100:
             return MotifFix(motif, hi, "no time stretch up to ×100 makes it pass", report)
-    hi = _bisect(lambda k: lint_motif(_stretched(motif, k), profile, **quick).ok, 1.0, hi, tolerance)
+    hi = _bisect(lambda k: lint_motif(stretched(motif, k), profile, **quick).ok, 1.0, hi, tolerance)
     terms = named_terms(motif, report, profile, lint_kw.get("stage"))
     if len(terms) == 1 and None not in terms:
         (joint, i), = terms
@@ -145,7 +145,7 @@ def _fix_motif(motif, profile, tolerance, report, lint_kw) -> MotifFix:
         if _beat_timed(motif):  # a tempo the file writes exactly (0.01 BPM): the file's times are these
             k = motif.tempo / (math.floor(motif.tempo / k * 100) / 100)
         try:
-            fixed = as_written(_stretched(motif, k))
+            fixed = as_written(stretched(motif, k))
         except MotifError as e:   # cannot happen by design; if it does, it is the fix's failure to report
             return MotifFix(motif, k, f"the stretched motif does not read back ({e})", report)
         rep = lint_motif(fixed, profile, **lint_kw)
@@ -162,7 +162,7 @@ def _beat_timed(motif) -> bool:
     return motif.uses_beats or any(t.beats is not None for m in motif.joints.values() for t in m.terms)
 
 
-def _stretched(motif, k: float):
+def stretched(motif, k: float):
     """The uniform time stretch ×k; a tempo nothing counts in is left as written."""
     import dataclasses
 

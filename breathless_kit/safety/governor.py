@@ -29,6 +29,15 @@ governor sees what the lint saw (:mod:`.lint`, "within the file's own precision"
 lint's stencil (4 at 6 decimals), and allowed the rounding's worst case on top of the limit
 (≤ 1 % of it). Full-precision streams (every motif, transition and ramp): m = 1, no allowance
 — exactly the sample-to-sample check.
+
+The controller's own limits (``safety=``, default the kit's ``stage`` configuration; one limit
+set): each command's momentum, power, tool/elbow/joint speed, stopping time and distance and
+joint torques, from the same backward differences, against the limit less *half* the
+controller's tolerance — the lint keeps the whole tolerance on central differences, so a stream
+it passed is never refused for the half-sample between the two, and the governor still stops
+short of the controller. The bounds-first screen of :class:`~.controller_limits.ControllerCheck`
+clears a command in a few vector operations; the exact Newton–Euler pass runs only for a
+command the bounds cannot clear (``benchmarks/bench_controller_limits.py`` measures both).
 """
 from __future__ import annotations
 
@@ -36,6 +45,7 @@ import numpy as np
 
 from ..arm.controller import DT
 from ..arm.ur5e import JOINT_NAMES
+from .controller_limits import QUANTITIES, ControllerCheck, get_safety
 from .findings import Finding
 from ..arm.profiles import get_profile
 from .transitions import MARGIN, stop_ramp
@@ -66,9 +76,14 @@ class Governor:
     """Stream guard for one robot. ``q0`` (6,) rad the pose it starts at (at rest, unless
     ``qd0`` / ``qdd0`` say otherwise); ``dt`` the command period (s)."""
 
-    def __init__(self, profile="stage", q0=None, dt: float = DT, qd0=None, qdd0=None):
+    def __init__(self, profile="stage", q0=None, dt: float = DT, qd0=None, qdd0=None, *, safety="stage",
+                 limit_set="normal", limits=None):
         self.profile = get_profile(profile)
         self.dt = float(dt)
+        self._safety = (safety, limit_set, limits)
+        cfg = get_safety(safety)
+        self.controller = None if cfg is None else \
+            ControllerCheck(cfg, limit_set, limits, share=0.5).within_profile(self.profile.velocity)
         q0 = np.zeros(6) if q0 is None else np.asarray(q0, float).reshape(6)
         qd0 = np.zeros(6) if qd0 is None else np.asarray(qd0, float).reshape(6)
         qdd0 = np.zeros(6) if qdd0 is None else np.asarray(qdd0, float).reshape(6)
@@ -105,7 +120,8 @@ class Governor:
 
     def reset(self, q0, qd0=None, qdd0=None) -> None:
         """Start again from a measured state (after a recovery)."""
-        self.__init__(self.profile, q0, self.dt, qd0, qdd0)
+        safety, limit_set, limits = self._safety
+        self.__init__(self.profile, q0, self.dt, qd0, qdd0, safety=safety, limit_set=limit_set, limits=limits)
 
     # -- checks -------------------------------------------------------------------------
     def _violations(self, qb: np.ndarray, stencil=None):
@@ -143,6 +159,14 @@ class Governor:
         bad = np.zeros(qb.shape[0], dtype=bool)
         for _, value, limit in checks:
             bad |= np.any(value > limit + self._margin, axis=1)
+        if self.controller is not None:
+            for kind, joint, rows, values, limit in self.controller.over(None, qb, v, a):
+                val = np.zeros((qb.shape[0], 6))
+                val[rows, JOINT_NAMES.index(joint) if joint else 0] = values
+                lim = np.full(6, np.inf)
+                lim[JOINT_NAMES.index(joint) if joint else 0] = limit
+                checks = checks + ((kind, val, lim),)
+                bad[rows] = True
         return bad, checks
 
     def _stencil(self, qb):
@@ -165,10 +189,18 @@ class Governor:
                 j = int(np.argmax(value[k] - limit))
                 break
         joint = JOINT_NAMES[j]
-        what = {"position": "would reach", "velocity": "would move at", "acceleration": "would accelerate at"}
-        unit = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²"}[kind]
-        what = (f"{joint} {what[kind]} {float(value[k, j]):.3f} {unit}, limit {float(limit[j]):.3f} {unit} "
-                f"(command {t_index})")
+        if kind in QUANTITIES:          # a controller limit
+            unit = QUANTITIES[kind]
+            who = f"{joint} {kind.replace('_', ' ')}" if kind in ("torque", "joint_speed") else kind.replace("_", " ")
+            set_ = "rated" if kind == "torque" else self.controller.limit_set
+            what = (f"{who} would reach {float(value[k, j]):.3g} {unit}, the controller's {set_} limit less half "
+                    f"its tolerance {float(limit[j]):.3g} {unit} (command {t_index})")
+            joint = joint if kind in ("torque", "joint_speed") else None
+        else:
+            what = {"position": "would reach", "velocity": "would move at", "acceleration": "would accelerate at"}
+            unit = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²"}[kind]
+            what = (f"{joint} {what[kind]} {float(value[k, j]):.3f} {unit}, limit {float(limit[j]):.3f} {unit} "
+                    f"(command {t_index})")
         finding = Finding(kind=kind, joint=joint, links=None, t_start=t_index * self.dt,
                           t_end=t_index * self.dt, value=float(value[k, j]), limit=float(limit[j]), what=what)
         ramp = self.stop()

@@ -465,26 +465,6 @@ class Context:
                                                  **self.safety_kw)
         return self._checked[key]
 
-    def stretched(self, k: float):
-        """The lint (no hints) of the motif slowed down ×k (``--fix``'s uniform stretch), or None
-        when the checks' budget is spent. Done once per k."""
-        from ..core import limits
-
-        key = ("stretch", round(k, 4))
-        if key not in self._checked and len(self._checked) >= limits.MAX_FIX_CHECKS:
-            self.unchecked = True
-            return None
-        if key not in self._checked:
-            from ..core.errors import UserError
-
-            try:
-                slowed = self.motif.variant(speed=1.0 / k)
-            except (UserError, ValueError):
-                slowed = None
-            self._checked[key] = None if slowed is None else self.relint(
-                slowed, self.profile, stage=self.stage, hints=False, **self.safety_kw)
-        return self._checked[key]
-
     def clears(self, f, change: dict, same_cause=False) -> bool:
         """True when the motif with ``change`` no longer has finding ``f`` (its check on its joint
         or links). ``same_cause``: only the spans of its cause count (a key's finding after the
@@ -721,22 +701,50 @@ _STRETCH_ORDER = {"joint_speed": 1, "tool_speed": 1, "elbow_speed": 1, "momentum
 
 
 def _controller_stretch(f, ctx):
-    """``(fix, change)`` for a controller limit of a motif: the uniform time stretch that clears it,
-    tried on a copy (the motif slowed ×k, linted); ``--fix`` finds the smallest."""
+    """``(fix, change)`` for a controller limit of a motif: the uniform time stretch that clears it
+    (``--fix``'s, :func:`~.fix.stretched`), as the edit of every field it changes (freqs, key
+    times, tempo, period, duration), tried on a copy like any change; ``--fix`` finds the smallest."""
     from ..core import limits
 
     if ctx.show:
         return "", None            # a cue's speed: is written by the show's lint
-    if ctx.motif.duration > limits.MAX_FIX_SECONDS:
+    data = ctx.data()
+    if data is None or ctx.motif.duration > limits.MAX_FIX_SECONDS:
         ctx.unchecked = True
         return FIX_TOOL, None
+    from ..motion.motif import motif_to_dict
+    from .fix import stretched
+
     k0 = max(f.value / max(f.limit, 1e-9), 1.0) ** (1.0 / _STRETCH_ORDER[f.kind])
     for extra in (1.02, 1.15, 1.5, 2.5):
         k = math.ceil(k0 * extra * 100) / 100
-        rep = ctx.stretched(k)
-        if rep is not None and not any(g.kind == f.kind and g.joint == f.joint for g in rep.findings):
-            return (f"slow the motif down ×{k:.2f} (checked: that stretch clears it); {FIX_TOOL}"), None
+        try:
+            change = _leaf_changes(data, motif_to_dict(stretched(ctx.motif, k)))
+        except (ValueError, TypeError, KeyError):
+            continue
+        if change and ctx.clears(f, change):
+            return (f"slow the motif down ×{k:.2f} (checked: that stretch clears it; "
+                    f"{', '.join(sorted(change))}); {FIX_TOOL}"), change
     return _not_found("slowing the whole motif down up to ×" f"{math.ceil(k0 * 2.5 * 100) / 100:.2f}"), None
+
+
+def _leaf_changes(a, b, path="") -> dict:
+    """The ``field path → value`` edits (:func:`apply_change`'s paths) that turn data ``a`` into ``b``."""
+    out = {}
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in b:
+            sub = f"{path}.{key}" if path else str(key)
+            if key not in a:
+                out[sub] = b[key]
+            elif a[key] != b[key]:
+                out.update(_leaf_changes(a[key], b[key], sub))
+        return out
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b) and path:
+        for i, (x, y) in enumerate(zip(a, b)):
+            if x != y:
+                out.update(_leaf_changes(x, y, f"{path}[{i}]"))
+        return out
+    return {path: b} if path else {}
 
 
 def _trajectory_fix(f, ctx):

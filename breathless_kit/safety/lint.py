@@ -179,7 +179,8 @@ class Linter:
         self.safety = get_safety(safety)
         """The controller's safety configuration (a :class:`SafetyConfig`; None: not checked)."""
         self.limit_set = limit_set
-        self.controller = None if self.safety is None else ControllerCheck(self.safety, limit_set, limits)
+        self.controller = None if self.safety is None else \
+            ControllerCheck(self.safety, limit_set, limits).within_profile(self.profile.velocity)
         self._ctl_done = 0        # samples whose controller verdict is given (global index)
         self.trajectory = trajectory  # the whole (t, q), or a loader of it: the lint retimes it to check --fit
         self.tools = tools            # (tool, trajectory, profile, stage) → a trial (.takes.try_tool; passed in)

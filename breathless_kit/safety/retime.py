@@ -543,7 +543,8 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
     delta = file_precision(q) if precision == "auto" else float(precision)
     steps = stencils(delta, dt, p)
     sk = {"safety": get_safety(safety), "limit_set": limit_set, "limits": limits}
-    controller = None if sk["safety"] is None else ControllerCheck(sk["safety"], limit_set, limits)
+    controller = None if sk["safety"] is None else \
+        ControllerCheck(sk["safety"], limit_set, limits).within_profile(p.velocity)
     before = lint(t, q, p, stage=st, recording=recording, source=source, precision=delta, hints=hints, **sk)
     refused = refusals(before)
     if refused.findings:

@@ -1,0 +1,76 @@
+"""The controller's limits in the lint (issue 22): an hour at 500 Hz.
+
+One hour (``BENCH_FULL=1``; else 10 min) of a dance phrase at the stage profile's pace — every
+joint a few sinusoids, the arm moving throughout — linted in chunks as ``breathless lint``
+does: the plain kinematic lint (``safety=None``, the baseline measured in the same run), the lint
+with the controller's checks under the kit's ``stage`` configuration (the default), the same
+under a tight configuration that the motion often reaches (so the exact pass runs where the
+bounds cannot clear a sample), and the full Newton–Euler pass over every sample
+(:func:`~breathless_kit.safety.controller_limits.controller_quantities`, what the lint would cost
+without the bounds-first screen). Figures: seconds, ratios to the baseline, the share of samples
+that needed the exact pass; and the governor's cost per command with and without the
+controller's checks. Goal: the 8-hour show's whole lint stays under 15 s.
+"""
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+
+def _motion(seconds: float):
+    rng = np.random.default_rng(3)
+    t = np.arange(int(seconds * 500) + 1) / 500.0
+    q = np.tile(np.array([0.0, -1.6, 1.2, -1.2, -1.57, 0.0]), (t.size, 1))
+    for j in range(6):
+        for _ in range(2):
+            f = rng.uniform(0.05, 0.3)
+            q[:, j] += 0.6 / (2 * np.pi * f) * 0.5 * np.sin(2 * np.pi * f * t + rng.uniform(0, 6.3))
+    return t, q
+
+
+def _timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+def run():
+    from breathless_kit.arm.safety_config import parse_safety_config
+    from breathless_kit.safety.controller_limits import controller_quantities, get_safety
+    from breathless_kit.safety.governor import Governor
+    from breathless_kit.safety.lint import CHUNK, Linter
+
+    seconds = 3600.0 if os.environ.get("BENCH_FULL") else 600.0
+    t, q = _motion(seconds)
+    lim = dict(power=60, momentum=7, stopping_time=300, stopping_distance=300, tool_speed=800, tool_force=150,
+               elbow_speed=800, elbow_force=150)
+    tight = parse_safety_config({"safety": {"name": "tight", "normal": lim, "reduced": lim}})
+
+    def lint(safety):
+        linter = Linter("stage", safety=safety, hints=False)
+        for i in range(0, t.size, CHUNK):
+            linter.feed(t[i:i + CHUNK], q[i:i + CHUNK])
+        return linter.finish(), linter.controller
+
+    lint("stage")                                   # warm-up: imports, the bounds' constants
+    (_, _), base = _timed(lambda: lint(None))
+    (rs, cs), stage = _timed(lambda: lint("stage"))
+    (rt, ct), tightened = _timed(lambda: lint(tight))
+    cfg = get_safety("stage")
+    n_full = min(t.size, 500 * 120)                 # the full pass over 2 min, scaled to the hour
+    _, full = _timed(lambda: controller_quantities(t[:n_full], q[:n_full], cfg))
+    full *= t.size / n_full
+    print(f"   {seconds:.0f} s at 500 Hz ({t.size} samples)")
+    print(f"   plain kinematic lint (baseline): {base:.2f} s")
+    print(f"   + controller checks, stage config: {stage:.2f} s (×{stage / base:.2f} of the baseline; "
+          f"exact pass on {cs.exact / max(cs.screened, 1):.1%} of samples; {len(rs.findings)} finding(s))")
+    print(f"   + controller checks, tight config: {tightened:.2f} s (×{tightened / base:.2f}; exact pass on "
+          f"{ct.exact / max(ct.screened, 1):.1%} of samples; {len(rt.findings)} finding(s))")
+    print(f"   full Newton–Euler on every sample (no screen): {full:.2f} s (×{full / base:.2f} of the baseline)")
+    n = 2000
+    for safety in (None, "stage"):
+        g = Governor("stage", q0=q[0], qd0=(q[1] - q[0]) * 500, safety=safety)
+        _, s = _timed(lambda: [g.step(q[k]) for k in range(1, n)])
+        print(f"   governor per command, safety={safety}: {s / n * 1e6:.0f} µs")
