@@ -203,3 +203,37 @@ def test_lint_chunks_final_samples_get_a_verdict():
     last = max(s.t_end for s in exact)
     assert last == pytest.approx(t[-1])
     assert max(b for f in rep.findings if f.limit_set for _, b, _ in f.spans) == pytest.approx(t[-1])
+
+
+def test_transition_is_planned_slow_enough_for_the_controller():
+    """A long base turn at the profile's pace breaks the tight configuration's momentum; the planner
+    slows it until the lint (and the independent check) pass."""
+    from breathless_kit.safety.transitions import plan_transition
+
+    a = np.array([-1.5, -1.2, 0.3, -1.5, 1.57, 0.0])
+    b = a.copy()
+    b[0] = 1.5
+    cfg = tight()
+    t0, q0 = plan_transition(a, b, "stage", safety=None)
+    assert check_controller_limits(t0, q0, cfg)          # the profile's pace alone is too fast for it
+    t1, q1 = plan_transition(a, b, "stage", safety=cfg)
+    assert not check_controller_limits(t1, q1, cfg)
+    assert t1[-1] > t0[-1] and np.allclose(q1[-1], b)
+
+
+def test_governor_refuses_a_stream_beyond_the_controller_and_passes_what_the_lint_passed():
+    from breathless_kit.safety.governor import Governor, GovernorFault
+
+    cfg = tight()
+    t, q = swing(amp=1.2, freq=0.15)
+    qd0 = np.zeros(6)
+    qd0[0] = 1.2 * 2 * np.pi * 0.15
+    g = Governor("stage", q0=q[0], qd0=qd0, safety=cfg, limit_set="reduced")
+    with pytest.raises(GovernorFault) as e:
+        for k in range(1, len(q)):
+            g.step(q[k])
+    assert e.value.finding.kind == "momentum" and "reduced limit less half its tolerance" in e.value.finding.what
+    t2, q2, _ = retime(t, q, "stage", safety=cfg, limit_set="reduced")   # what the lint passes streams through
+    g = Governor("stage", q0=q2[0], qd0=(q2[1] - q2[0]) / (t2[1] - t2[0]), safety=cfg, limit_set="reduced")
+    for k in range(1, len(q2)):
+        g.step(q2[k])

@@ -113,31 +113,37 @@ def _route(a, b, vias, qd_from, qdd_from, qd_to, qdd_to, p, dt):
     return _chain(segs)
 
 
-def _lint_route(t, q, p, st):
+def _lint_route(t, q, p, st, safety="stage"):
     from .lint import lint
 
-    return lint(t, q, p, stage=st, hints=False)   # the planner reads kinds and values, not advice
+    return lint(t, q, p, stage=st, hints=False, safety=safety)   # the planner reads kinds and values, not advice
 
 
 def _slower(report, profile):
-    """The profile scaled so the TCP keeps under the speed findings of ``report``, or None."""
-    if not report.findings or report.kinds() - {"tcp_speed"}:
+    """The profile scaled so the TCP and the controller's limits that fall with speed (momentum,
+    power, tool/elbow/joint speed, stopping time and distance, torque) keep under the findings of
+    ``report``, or None. Scaling velocity, acceleration and jerk ×f scales each of those by f or
+    less (stopping distance by f², gravity's share of power by f), so f from the worst ratio suffices."""
+    from .findings import CONTROLLER_KINDS
+
+    if not report.findings or report.kinds() - {"tcp_speed", *CONTROLLER_KINDS}:
         return None
     factor = 0.9 * min(f.limit / f.value for f in report.findings)
     return profile.scaled(factor, name=profile.name)
 
 
 def transition(q_from, q_to, qd_from=None, qdd_from=None, profile="stage", *, qd_to=None, qdd_to=None,
-               stage=None, dt: float = DT) -> tuple[np.ndarray, np.ndarray]:
+               stage=None, dt: float = DT, safety="stage") -> tuple[np.ndarray, np.ndarray]:
     """A safe jerk-limited move from any state into the next state (e.g. a motif's start).
 
     Tries the direct move; when it would self-collide or touch the floor, stand or
     dancer zone, routes through safe intermediate wrist configurations (as the
     performance did): wrist_2, then wrist_1, then the whole wrist at their
     :data:`SAFE_WRIST` values while the rest turns; then through the ready pose. Every
-    candidate is linted against the profile and the stage (every check); one whose only
-    findings are TCP speed (e.g. near the dancer zone) is planned again with slower
-    joint limits. Raises :class:`UserError` when no route lints clean.
+    candidate is linted against the profile, the stage and the controller's configuration
+    ``safety`` (every check); one whose only findings are TCP speed (e.g. near the dancer zone)
+    or controller limits that fall with speed (momentum, power, …) is planned again with
+    slower joint limits. Raises :class:`UserError` when no route lints clean.
 
     Returns ``(t, q)``: t (N,) s from 0, q (N, 6) rad; ``q[0]`` is ``q_from`` and the last
     sample is ``q_to`` arriving with ``qd_to`` / ``qdd_to`` (default: at rest).
@@ -156,12 +162,12 @@ def transition(q_from, q_to, qd_from=None, qdd_from=None, profile="stage", *, qd
     routes.append([ha, hb])
     for vias in routes:
         plan = p
-        for _ in range(3):  # the profile's limits, then slower for the TCP
+        for _ in range(4):  # the profile's limits, then slower for the TCP and the controller
             try:
                 t, q = _route(a, b, vias, qd_from, qdd_from, qd_to, qdd_to, plan, dt)
             except UserError:  # e.g. arriving faster than the slower limits allow
                 break
-            report = _lint_route(t, q, p, st)
+            report = _lint_route(t, q, p, st, safety)
             if report.ok:
                 return t, q
             plan = _slower(report, plan)
@@ -190,11 +196,12 @@ def to_rest(motif, profile="stage", dt: float = DT):
     return stop_ramp(*motif_state(motif, "end"), profile=profile, dt=dt)
 
 
-def plan_transition(q_from, q_to, profile="stage", rate: float = RATE):
-    """A cue's entry transition ``(t, q)`` from 0 on the ``rate`` grid (one sample when already there)."""
+def plan_transition(q_from, q_to, profile="stage", rate: float = RATE, safety="stage"):
+    """A cue's entry transition ``(t, q)`` from 0 on the ``rate`` grid (one sample when already there),
+    planned slow enough for the controller's configuration ``safety`` too."""
     q_from, q_to = np.asarray(q_from, float), np.asarray(q_to, float)
     if np.abs(q_to - q_from).max() < 1e-9:
         return np.zeros(1), q_to.reshape(1, 6).copy()
-    t, q = transition(q_from, q_to, profile=profile)
+    t, q = transition(q_from, q_to, profile=profile, safety=safety)
     t = np.asarray(t, dtype=float).reshape(-1)
     return resample(t - t[0], q, rate)   # on the show grid from 0 (it usually already is)
