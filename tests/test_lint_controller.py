@@ -105,8 +105,8 @@ def test_finding_names_the_limit_set_value_unit_span_and_fix():
 
 def test_the_default_configuration_is_the_kits_stage_file_and_none_turns_it_off():
     t, q = swing()
-    assert lint(t, q, "stage").safety == "stage normal"
-    assert lint(t, q, "stage", safety=None).safety is None
+    assert lint(t, q, "stage").controller == "stage normal"
+    assert lint(t, q, "stage", safety=None).controller is None
     assert get_safety("stage").name == "stage"
 
 
@@ -188,7 +188,7 @@ def test_stage_default_keeps_the_kit_motifs_clean():
     from breathless_kit.motion.motif import load_motif
 
     rep = lint_motif(load_motif("motifs/hammering.yaml"), "stage")
-    assert rep.ok and rep.safety == "stage normal"
+    assert rep.ok and rep.controller == "stage normal"
 
 
 def test_lint_chunks_final_samples_get_a_verdict():

@@ -136,6 +136,8 @@ def check_controller_limits(t, q, config: SafetyConfig, mode: str = "normal",
 # --- the fast path: bounds first, the exact pass where they cannot clear a sample ----------------
 
 POSES = 4000
+SCREEN_BLOCK = 128
+"""Samples per block of the screen's first, block-wise pass."""
 """Random poses (seeded) over which the screen's distances and gravity torques are maximised."""
 
 
@@ -226,10 +228,29 @@ class ControllerCheck:
         return self
 
     def screen(self, qd, qdd) -> np.ndarray:
-        """(N,) True where the bounds cannot clear the sample: the exact pass must decide."""
-        b = self.bounds
+        """(N,) True where the bounds cannot clear the sample: the exact pass must decide.
+
+        The bounds grow with every joint's |q̇| and |q̈|, so a block of :data:`SCREEN_BLOCK` samples
+        whose per-joint maxima clear is clear sample by sample: blocks first, then the samples of
+        the blocks that do not clear (a slow passage costs a few operations per block)."""
         w = np.abs(qd)
         a = np.abs(qdd)
+        n = w.shape[0]
+        B = SCREEN_BLOCK
+        if n < 4 * B:
+            return self._screen(w, a)
+        nb = n // B
+        need = np.zeros(n, dtype=bool)
+        blocks = np.flatnonzero(self._screen(w[:nb * B].reshape(nb, B, 6).max(axis=1),
+                                             a[:nb * B].reshape(nb, B, 6).max(axis=1)))
+        if blocks.size:
+            rows = (blocks[:, None] * B + np.arange(B)).ravel()
+            need[rows] = self._screen(w[rows], a[rows])
+        need[nb * B:] = self._screen(w[nb * B:], a[nb * B:])
+        return need
+
+    def _screen(self, w, a) -> np.ndarray:
+        b = self.bounds
         tool = w @ b.tool
         elbow = w @ b.elbow
         brake = w.max(axis=1) / PROTECTIVE_DECELERATION
@@ -250,10 +271,11 @@ class ControllerCheck:
         less 1.15 °/s for ``joint_speed``): ``rows`` indices into the block, ``values`` their
         exact measures (SI units)."""
         out = []
-        w = np.abs(qd)
-        for j in np.flatnonzero((w > self.joint_speed).any(axis=0) & self.joint_speed_checked):
-            r = np.flatnonzero(w[:, j] > self.joint_speed[j])
-            out.append(("joint_speed", JOINT_NAMES[j], r, w[r, j], float(self.joint_speed[j])))
+        for j in np.flatnonzero(self.joint_speed_checked):
+            w = np.abs(qd[:, j])
+            r = np.flatnonzero(w > self.joint_speed[j])
+            if r.size:
+                out.append(("joint_speed", JOINT_NAMES[j], r, w[r], float(self.joint_speed[j])))
         rows = np.flatnonzero(self.screen(qd, qdd))
         self.screened += len(q)
         self.exact += rows.size

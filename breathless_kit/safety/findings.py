@@ -201,7 +201,7 @@ class Report:
     samples: int = 0
     duration: float = 0.0
     omitted: int = 0
-    safety: str | None = None
+    controller: str | None = None
     """The controller's configuration and limit set the lint kept inside (``stage normal``), or None."""
 
     @property
@@ -281,7 +281,7 @@ class Report:
     def summary(self, all_spans: bool = False) -> str:
         name = self.source or "trajectory"
         if self.ok and not self.findings:
-            under = f", controller {self.safety}" if self.safety else ""
+            under = f", controller {self.controller}" if self.controller else ""
             return f"{name}: clean ({self.samples} samples, {self.duration:.1f} s, profile {self.profile}{under})"
         n = len(self.findings)
         spans = self.spans()

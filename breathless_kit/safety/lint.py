@@ -345,8 +345,11 @@ class Linter:
         a = max(lo - 2, 0)
         b = min(hi + 2, te.size)
         tt, qq = te[a:b], qe[a:b]
-        qd = np.gradient(qq, tt, axis=0, edge_order=order if tt.size >= 3 else 1)
-        qdd = np.gradient(qd, tt, axis=0, edge_order=order if tt.size >= 3 else 1)
+        steps = np.diff(tt)
+        h = float(steps.mean())
+        x = h if float(steps.max() - steps.min()) <= 1e-9 * h else tt   # uniform: the scalar step (faster)
+        qd = np.gradient(qq, x, axis=0, edge_order=order)
+        qdd = np.gradient(qd, x, axis=0, edge_order=order)
         r0, r1 = lo - a, hi - a
         tr, qr, qdr, qddr = tt[r0:r1], qq[r0:r1], qd[r0:r1], qdd[r0:r1]
         for kind, joint, rows, values, limit in self.controller.over(tr, qr, qdr, qddr):
@@ -483,7 +486,7 @@ class Linter:
         dur = 0.0 if self.t_first is None else self.t_last - self.t_first
         report = Report(findings=[], source=self.source, profile=self.profile.name, samples=self.n,
                         duration=dur, omitted=self.spans.omitted,
-                        safety=None if self.safety is None else f"{self.safety.name} {self.limit_set}")
+                        controller=None if self.safety is None else f"{self.safety.name} {self.limit_set}")
         return group(self, report, lint_motif)
 
 
