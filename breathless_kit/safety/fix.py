@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.errors import MotifError, UserError
+from .hints import _beat_timed, stretched
 from .lint import lint_motif
 from .retime import RetimeRefused, refusals
 
@@ -153,21 +154,6 @@ def _fix_motif(motif, profile, tolerance, report, lint_kw) -> MotifFix:
             break
         k = round(k * 1.005 + 5e-4, 3)
     return MotifFix(fixed, k, describe_stretch(motif, fixed, k), rep)
-
-
-def _beat_timed(motif) -> bool:
-    """Whether anything in ``motif`` counts in beats of its tempo (terms, keys or a path)."""
-    if motif.tempo is None:
-        return False
-    return motif.uses_beats or any(t.beats is not None for m in motif.joints.values() for t in m.terms)
-
-
-def stretched(motif, k: float):
-    """The uniform time stretch ×k; a tempo nothing counts in is left as written."""
-    import dataclasses
-
-    fixed = motif.variant(speed=1.0 / k)
-    return fixed if _beat_timed(motif) else dataclasses.replace(fixed, tempo=motif.tempo)
 
 
 def as_written(motif):

@@ -713,7 +713,6 @@ def _controller_stretch(f, ctx):
         ctx.unchecked = True
         return FIX_TOOL, None
     from ..motion.motif import motif_to_dict
-    from .fix import stretched
 
     k0 = max(f.value / max(f.limit, 1e-9), 1.0) ** (1.0 / _STRETCH_ORDER[f.kind])
     for extra in (1.02, 1.15, 1.5, 2.5):
@@ -726,6 +725,21 @@ def _controller_stretch(f, ctx):
             return (f"slow the motif down ×{k:.2f} (checked: that stretch clears it; "
                     f"{', '.join(sorted(change))}); {FIX_TOOL}"), change
     return _not_found("slowing the whole motif down up to ×" f"{math.ceil(k0 * 2.5 * 100) / 100:.2f}"), None
+
+
+def _beat_timed(motif) -> bool:
+    """Whether anything in ``motif`` counts in beats of its tempo (terms, keys or a path)."""
+    if motif.tempo is None:
+        return False
+    return motif.uses_beats or any(t.beats is not None for m in motif.joints.values() for t in m.terms)
+
+
+def stretched(motif, k: float):
+    """The uniform time stretch ×k; a tempo nothing counts in is left as written."""
+    import dataclasses
+
+    fixed = motif.variant(speed=1.0 / k)
+    return fixed if _beat_timed(motif) else dataclasses.replace(fixed, tempo=motif.tempo)
 
 
 def _leaf_changes(a, b, path="") -> dict:
