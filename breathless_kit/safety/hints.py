@@ -304,6 +304,7 @@ def group(linter, report, relint):
         geo = {f"{g.kind}:{g.links[0]}": g for g in findings if g.kind in ("singularity", "workspace")}
         findings += [advise(f, ctx, detail, geo.get(f.follows)) for f, detail in raw if f.follows]
         findings = _one_change_per_cause(findings, ctx)
+        findings = _adopt_changes(findings, ctx)
     report.findings = order(findings)
     return report
 
@@ -335,6 +336,22 @@ def _one_change_per_cause(findings, ctx):
                 for m in idx:
                     findings[m] = dataclasses.replace(findings[m], fix=findings[n].fix, change=ch)
                 break
+    return findings
+
+
+def _adopt_changes(findings, ctx):
+    """A controller limit that another finding's verified change (a term's amp, a key's time) also
+    clears takes that change: one cause, one change (a too-fast term breaks the profile's speeds
+    and the controller's tool speed alike)."""
+    if ctx.motif is None:
+        return findings
+    others = [g for g in findings if g.change and g.kind not in CONTROLLER_KINDS and not g.follows]
+    for n, f in enumerate(findings):
+        if f.kind in CONTROLLER_KINDS and not f.follows:
+            for g in others:
+                if ctx.clears(f, g.change):
+                    findings[n] = dataclasses.replace(f, field=g.field, fix=g.fix, change=g.change)
+                    break
     return findings
 
 
