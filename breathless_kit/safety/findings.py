@@ -148,9 +148,11 @@ def _together_line(same) -> str:
     measures alone when they are speeds of that cause)."""
     first = same[0]
     kinds = "/".join(dict.fromkeys(f.kind for f in same))
-    if all(f.kind in SPEED_KINDS for f in same):
+    if first.kind in SPEED_KINDS and all(f.kind in SLOWABLE_KINDS for f in same):
+        # the profile's speeds by their measures; a controller limit in its own words (its limit set)
         also = ", ".join(f"{f.kind}{' of ' + f.joint if f.joint and f.joint != first.joint else ''} "
-                         f"{f.value:.2f} {f.unit} (limit {f.limit:.2f} {f.unit})" for f in same[1:])
+                         f"{f.value:.2f} {f.unit} (limit {f.limit:.2f} {f.unit})" if f.kind in SPEED_KINDS
+                         else f.what for f in same[1:])
     else:
         words = [f.what.split(" ") for f in same]
         n = 0                      # the words every what starts with (``path (line)``): said once

@@ -300,11 +300,14 @@ def group(linter, report, relint):
     findings = [f for f, _ in raw]
     if linter.hints:
         ctx = Context(linter, relint)
-        findings = [advise(f, ctx, detail) for f, detail in raw if not f.follows]
+        lead = [(f, detail) for f, detail in raw if not f.follows]
+        findings = [advise(f, ctx, detail) for f, detail in lead if f.kind not in CONTROLLER_KINDS]
+        findings = _one_change_per_cause(findings, ctx)
+        findings += [_adopted(f, ctx, findings) or advise(f, ctx, detail)
+                     for f, detail in lead if f.kind in CONTROLLER_KINDS]
+        findings = _one_change_per_cause(findings, ctx)
         geo = {f"{g.kind}:{g.links[0]}": g for g in findings if g.kind in ("singularity", "workspace")}
         findings += [advise(f, ctx, detail, geo.get(f.follows)) for f, detail in raw if f.follows]
-        findings = _one_change_per_cause(findings, ctx)
-        findings = _adopt_changes(findings, ctx)
     report.findings = order(findings)
     return report
 
@@ -339,20 +342,20 @@ def _one_change_per_cause(findings, ctx):
     return findings
 
 
-def _adopt_changes(findings, ctx):
-    """A controller limit that another finding's verified change (a term's amp, a key's time) also
-    clears takes that change: one cause, one change (a too-fast term breaks the profile's speeds
-    and the controller's tool speed alike)."""
-    if ctx.motif is None:
-        return findings
-    others = [g for g in findings if g.change and g.kind not in CONTROLLER_KINDS and not g.follows]
-    for n, f in enumerate(findings):
-        if f.kind in CONTROLLER_KINDS and not f.follows:
-            for g in others:
-                if ctx.clears(f, g.change):
-                    findings[n] = dataclasses.replace(f, field=g.field, fix=g.fix, change=g.change)
-                    break
-    return findings
+def _adopted(f, ctx, others):
+    """A controller limit's finding with another finding's verified change (a term's amp, a key's
+    time) when that change clears it too, or None: one cause, one change (a too-fast key breaks the
+    profile's speeds and the controller's tool speed alike). Tried before the controller's own
+    stretch, which costs a lint of a slowed copy per try. A finding of one cause (a key, a term)
+    takes only that cause's change, and only its own spans must clear (the next key's are its own)."""
+    if ctx.motif is None or ctx.show:
+        return None
+    for g in others:
+        if not g.change or g.kind in CONTROLLER_KINDS or g.follows or (f.field and g.field != f.field):
+            continue
+        if ctx.clears(f, g.change, same_cause=bool(f.field)):
+            return dataclasses.replace(f, what=describe(f), field=g.field, fix=g.fix, change=g.change)
+    return None
 
 
 def _finding(kind, joint, links, limit, arr, worse, label, near, value=None) -> Finding:
@@ -691,6 +694,8 @@ def _advice(f, ctx, detail):
     if k in CONTROLLER_GEOMETRY:
         return (what, _controller_geometry_fix(f), None)
     if k in CONTROLLER_KINDS and motif is not None:
+        if f.follows:              # advise() writes the geometry's fix over it: no stretch to try
+            return what, "", None
         return (what, *_controller_stretch(f, ctx))
     if motif is None:
         return (what, *_trajectory_fix(f, ctx))
