@@ -230,23 +230,27 @@ class ControllerCheck:
     def screen(self, qd, qdd) -> np.ndarray:
         """(N,) True where the bounds cannot clear the sample: the exact pass must decide.
 
-        The bounds grow with every joint's |q̇| and |q̈|, so a block of :data:`SCREEN_BLOCK` samples
-        whose per-joint maxima clear is clear sample by sample: blocks first, then the samples of
-        the blocks that do not clear (a slow passage costs a few operations per block)."""
-        w = np.abs(qd)
-        a = np.abs(qdd)
-        n = w.shape[0]
+        The bounds grow with every joint's |q̇| and |q̈|, so a stretch of samples whose per-joint
+        maxima clear is clear sample by sample: the whole block of samples first, then blocks of
+        :data:`SCREEN_BLOCK` samples, then the samples of the blocks that do not clear (a slow
+        passage costs a few operations per chunk). The maxima are taken joint by joint over
+        contiguous rows (a transposed copy: a strided reduction costs ten times more)."""
+        n = qd.shape[0]
         B = SCREEN_BLOCK
         if n < 4 * B:
-            return self._screen(w, a)
-        nb = n // B
+            return self._screen(np.abs(qd), np.abs(qdd))
+        wT = np.abs(np.ascontiguousarray(qd.T))         # (6, N)
+        aT = np.abs(np.ascontiguousarray(qdd.T))
         need = np.zeros(n, dtype=bool)
-        blocks = np.flatnonzero(self._screen(w[:nb * B].reshape(nb, B, 6).max(axis=1),
-                                             a[:nb * B].reshape(nb, B, 6).max(axis=1)))
+        if not self._screen(wT.max(axis=1)[None], aT.max(axis=1)[None])[0]:
+            return need
+        nb = n // B
+        blocks = np.flatnonzero(self._screen(wT[:, :nb * B].reshape(6, nb, B).max(axis=2).T,
+                                             aT[:, :nb * B].reshape(6, nb, B).max(axis=2).T))
         if blocks.size:
             rows = (blocks[:, None] * B + np.arange(B)).ravel()
-            need[rows] = self._screen(w[rows], a[rows])
-        need[nb * B:] = self._screen(w[nb * B:], a[nb * B:])
+            need[rows] = self._screen(np.abs(qd[rows]), np.abs(qdd[rows]))
+        need[nb * B:] = self._screen(np.abs(qd[nb * B:]), np.abs(qdd[nb * B:]))
         return need
 
     def _screen(self, w, a) -> np.ndarray:
