@@ -9,7 +9,11 @@ bounds cannot clear a sample), and the full Newton–Euler pass over every sampl
 (:func:`~breathless_kit.safety.controller_limits.controller_quantities`, what the lint would cost
 without the bounds-first screen). Figures: seconds, ratios to the baseline, the share of samples
 that needed the exact pass; and the governor's cost per command with and without the
-controller's checks. Goal: the 8-hour show's whole lint stays under 15 s.
+controller's checks. Goal: the 8-hour show's whole lint stays under 15 s: the sample show
+``media/show/workday`` (8 h at 500 Hz, 14.4 M samples) linted as ``breathless lint
+media/show/workday`` does (compile and lint), without the controller's checks (the baseline,
+same run) and under the shipped ``stage`` and ``ur_default`` configurations, wall and CPU seconds
+(CPU: what the lint itself costs on a shared machine).
 """
 from __future__ import annotations
 
@@ -34,6 +38,31 @@ def _timed(fn):
     t0 = time.perf_counter()
     out = fn()
     return out, time.perf_counter() - t0
+
+
+def _workday(sheet="media/show/workday"):
+    """The whole 8-hour show's lint (compile + lint, as ``breathless lint SHEET``), with and without
+    the controller's checks."""
+    from pathlib import Path
+
+    from breathless_kit.show.compile import lint_sheet
+
+    if not Path(sheet).is_dir():
+        print(f"   8-hour show: {sheet} not found (run from the repository)")
+        return
+    got = {}
+    for safety in (None, "stage", "ur_default"):
+        c0, w0 = time.process_time(), time.perf_counter()
+        report = lint_sheet(sheet, "stage", safety=safety)
+        got[safety] = (time.perf_counter() - w0, time.process_time() - c0, report)
+    wall0, cpu0, _ = got[None]
+    print(f"   8-hour show {sheet}, whole lint without the controller's checks (baseline): "
+          f"{wall0:.1f} s wall, {cpu0:.1f} s CPU (goal < 15 s)")
+    for safety in ("stage", "ur_default"):
+        wall, cpu, report = got[safety]
+        print(f"   8-hour show, whole lint under --safety {safety}: {wall:.1f} s wall (×{wall / wall0:.2f} of the "
+              f"baseline), {cpu:.1f} s CPU (×{cpu / cpu0:.2f}); {'clean' if report.ok else 'NOT clean'}, "
+              f"{len(report.findings)} finding(s) (goal < 15 s)")
 
 
 def run():
@@ -74,3 +103,4 @@ def run():
         g = Governor("stage", q0=q[0], qd0=(q[1] - q[0]) * 500, safety=safety)
         _, s = _timed(lambda: [g.step(q[k]) for k in range(1, n)])
         print(f"   governor per command, safety={safety}: {s / n * 1e6:.0f} µs")
+    _workday()

@@ -56,10 +56,15 @@ def test_screen_never_clears_a_sample_the_exact_pass_flags():
     the screen sent the sample to the exact pass (random motions, payloads, limit sets)."""
     rng = np.random.default_rng(7)
     flagged = 0
-    for trial in range(6):
+    cleared = 0
+    for trial in range(8):
         cfg = tight(payload={"mass": float(rng.uniform(0, 5)), "cog": [0.0, 0.0, float(rng.uniform(0, 0.2))]})
         check = ControllerCheck(cfg, "reduced" if trial % 2 else "normal")
         t, q = random_motion(rng, scale=rng.uniform(0.5, 3.0))
+        if trial >= 6:    # slow, with one fast burst: most blocks clear whole, a few go sample by sample
+            _, slow = random_motion(rng, scale=0.05)
+            bump = np.exp(-0.5 * ((t - t[t.size // 2]) / 0.15) ** 2)[:, None]
+            q = slow + bump * (q - q[t.size // 2])
         qd = np.gradient(q, t, axis=0, edge_order=2)
         qdd = np.gradient(qd, t, axis=0, edge_order=2)
         got = controller_quantities(t, q, cfg)
@@ -70,7 +75,9 @@ def test_screen_never_clears_a_sample_the_exact_pass_flags():
         over |= (np.abs(got["torque"]) > np.array([150, 150, 150, 28, 28, 28])).any(axis=1)
         assert not (over & ~screened).any(), f"trial {trial}: the screen cleared samples over a limit"
         flagged += int(over.sum())
+        cleared += int(trial >= 6 and over.any() and (~screened).sum() > t.size // 2)
     assert flagged > 1000   # the motions did reach the limits: the check above had something to check
+    assert cleared == 2     # and the bursts: the screen cleared most of their samples, flagged the burst
 
 
 def test_lint_findings_are_the_exact_spans_in_any_chunking():
