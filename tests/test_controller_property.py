@@ -49,8 +49,9 @@ def swing(peak, seconds, rate=500.0):
 
 
 def creep_home(robot):
-    """After a stop mid-swing: back to HOME at under 4 mm/s of tool speed (the transition the robot
-    would plan at the stage profile's pace is itself far over a 60 mm/s limit)."""
+    """Back to HOME at under 4 mm/s of tool speed, when the arm is not there (after a stop mid-swing;
+    before every swing, which starts at HOME): the transition the robot would plan at the stage
+    profile's pace is itself far over a 60 mm/s limit."""
     q0 = np.asarray(robot.state().q, dtype=float)
     d = float(np.abs(ur5e.HOME - q0).max())
     if d < 1e-5:
@@ -93,6 +94,7 @@ def test_the_lint_passes_only_what_the_controller_lets_through(emulator):
         assert rep.ok or verdict != "passed"
         robot = connect(f"ur:{emu.host}")
         try:
+            creep_home(robot)
             before = len(emu.events("fault", "protective_stop"))
             if verdict == "passed":
                 robot.play(t, q)
