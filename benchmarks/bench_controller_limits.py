@@ -11,9 +11,9 @@ without the bounds-first screen). Figures: seconds, ratios to the baseline, the 
 that needed the exact pass; and the governor's cost per command with and without the
 controller's checks. Goal: the 8-hour show's whole lint stays under 15 s: the sample show
 ``media/show/workday`` (8 h at 500 Hz, 14.4 M samples) linted as ``breathless lint
-media/show/workday`` does (compile and lint), without the controller's checks (the baseline,
-same run) and under the shipped ``stage`` and ``ur_default`` configurations, wall and CPU seconds
-(CPU: what the lint itself costs on a shared machine).
+media/show/workday`` does (compile and lint), and without the controller's checks (the baseline,
+same run) against the shipped ``stage`` and ``ur_default`` configurations, CPU seconds, the
+chunks fed in turn (see :func:`_workday`).
 """
 from __future__ import annotations
 
@@ -41,28 +41,49 @@ def _timed(fn):
 
 
 def _workday(sheet="media/show/workday"):
-    """The whole 8-hour show's lint (compile + lint, as ``breathless lint SHEET``), with and without
-    the controller's checks."""
+    """The whole 8-hour show's lint, with and without the controller's checks.
+
+    First as the user runs it (``lint_sheet``: compile and lint, the default ``stage``
+    configuration), wall and CPU. Then the ratio, fairly on a shared machine: the show compiled
+    once, its 20 s chunks fed in turn to three linters (no controller checks — the baseline —,
+    ``stage``, ``ur_default``), the order rotating chunk by chunk, each linter's CPU time summed
+    (so a burst of load elsewhere falls on all three alike)."""
     from pathlib import Path
 
-    from breathless_kit.show.compile import lint_sheet
+    from breathless_kit.safety.lint import Linter
+    from breathless_kit.show.compile import _cue_causes, compile_show, lint_sheet, load_sheet
 
     if not Path(sheet).is_dir():
         print(f"   8-hour show: {sheet} not found (run from the repository)")
         return
-    got = {}
-    for safety in (None, "stage", "ur_default"):
-        c0, w0 = time.process_time(), time.perf_counter()
-        report = lint_sheet(sheet, "stage", safety=safety)
-        got[safety] = (time.perf_counter() - w0, time.process_time() - c0, report)
-    wall0, cpu0, _ = got[None]
-    print(f"   8-hour show {sheet}, whole lint without the controller's checks (baseline): "
-          f"{wall0:.1f} s wall, {cpu0:.1f} s CPU (goal < 15 s)")
-    for safety in ("stage", "ur_default"):
-        wall, cpu, report = got[safety]
-        print(f"   8-hour show, whole lint under --safety {safety}: {wall:.1f} s wall (×{wall / wall0:.2f} of the "
-              f"baseline), {cpu:.1f} s CPU (×{cpu / cpu0:.2f}); {'clean' if report.ok else 'NOT clean'}, "
-              f"{len(report.findings)} finding(s) (goal < 15 s)")
+    c0, w0 = time.process_time(), time.perf_counter()
+    report = lint_sheet(sheet, "stage")
+    print(f"   8-hour show {sheet}, `breathless lint` as the user runs it (--safety stage, the default): "
+          f"{time.perf_counter() - w0:.1f} s wall, {time.process_time() - c0:.1f} s CPU (goal < 15 s); "
+          f"{'clean' if report.ok else 'NOT clean'}")
+    c0 = time.process_time()
+    show = compile_show(load_sheet(sheet), "stage", safety="stage")
+    compile_cpu = time.process_time() - c0
+    names = (None, "stage", "ur_default")
+    start = show.plans[0].entry[1][0]
+    linters = [Linter("stage", safety=s, start=start, causes=_cue_causes(show)) for s in names]
+    cpu = [0.0] * 3
+    for k, (t, q) in enumerate(show.chunks(20.0)):
+        for i in ((k + r) % 3 for r in range(3)):
+            c0 = time.process_time()
+            linters[i].feed(t, q)
+            cpu[i] += time.process_time() - c0
+    reports = []
+    for i, linter in enumerate(linters):
+        c0 = time.process_time()
+        reports.append(linter.finish())
+        cpu[i] += time.process_time() - c0
+    print(f"   its compile: {compile_cpu:.1f} s CPU; its lint, chunks in turn: without the controller's checks "
+          f"{cpu[0]:.1f} s CPU (baseline), whole lint {compile_cpu + cpu[0]:.1f} s")
+    for i in (1, 2):
+        print(f"   + controller checks, --safety {names[i]}: lint {cpu[i]:.1f} s CPU (×{cpu[i] / cpu[0]:.2f} of the "
+              f"baseline), whole lint {compile_cpu + cpu[i]:.1f} s (×{(compile_cpu + cpu[i]) / (compile_cpu + cpu[0]):.2f}); "
+              f"{'clean' if reports[i].ok else 'NOT clean'} (goal < 15 s)")
 
 
 def run():
