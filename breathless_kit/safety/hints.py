@@ -29,7 +29,7 @@ import numpy as np
 
 from ..arm.controller import RATE
 from ..arm.ur5e import JOINT_NAMES
-from .findings import GEOMETRY_KINDS, SPEED_KINDS, UNITS, Finding, order, span_text
+from .findings import CONTROLLER_GEOMETRY, CONTROLLER_KINDS, GEOMETRY_KINDS, SPEED_KINDS, UNITS, Finding, order, span_text
 
 _ORDER = {"position": 0, "velocity": 1, "acceleration": 2, "jerk": 3}
 
@@ -278,11 +278,19 @@ def group(linter, report, relint):
         labels = causes(linter, kind, joint, links, 0.5 * (arr[:, 0] + arr[:, 1]), arr[:, :2])
         near = kind == "tcp_speed" and links == ("near_dancer",)
         detail = links if kind in ("tcp_speed", "discontinuity") else None
+        limit_set = None
+        if kind in CONTROLLER_KINDS or kind == "holding_torque":
+            limit_set, links = links[0], None
+        elif kind == "tool_orientation":
+            limit_set, links = None, None
         links = links if kind not in ("tcp_speed", "discontinuity") else None
         worse = np.argmin if kind in ("self_collision", "floor", "stand", "dancer_zone") else np.argmax
         for label in dict.fromkeys(labels):
             sel = np.array([lb == label for lb in labels])
-            raw.append((_finding(kind, joint, links, limit, arr[sel], worse, label, near), detail))
+            f = _finding(kind, joint, links, limit, arr[sel], worse, label, near)
+            if limit_set is not None:
+                f = dataclasses.replace(f, limit_set=limit_set)
+            raw.append((f, detail))
     motion = getattr(linter.motif, "motion", None)
     if motion is not None and hasattr(motion, "problems"):
         for kind, tag, spans, value, limit in motion.problems():
@@ -292,10 +300,14 @@ def group(linter, report, relint):
     findings = [f for f, _ in raw]
     if linter.hints:
         ctx = Context(linter, relint)
-        findings = [advise(f, ctx, detail) for f, detail in raw if not f.follows]
+        lead = [(f, detail) for f, detail in raw if not f.follows]
+        findings = [advise(f, ctx, detail) for f, detail in lead if f.kind not in CONTROLLER_KINDS]
+        findings = _one_change_per_cause(findings, ctx)
+        findings += [_adopted(f, ctx, findings) or advise(f, ctx, detail)
+                     for f, detail in lead if f.kind in CONTROLLER_KINDS]
+        findings = _one_change_per_cause(findings, ctx)
         geo = {f"{g.kind}:{g.links[0]}": g for g in findings if g.kind in ("singularity", "workspace")}
         findings += [advise(f, ctx, detail, geo.get(f.follows)) for f, detail in raw if f.follows]
-        findings = _one_change_per_cause(findings, ctx)
     report.findings = order(findings)
     return report
 
@@ -328,6 +340,22 @@ def _one_change_per_cause(findings, ctx):
                     findings[m] = dataclasses.replace(findings[m], fix=findings[n].fix, change=ch)
                 break
     return findings
+
+
+def _adopted(f, ctx, others):
+    """A controller limit's finding with another finding's verified change (a term's amp, a key's
+    time) when that change clears it too, or None: one cause, one change (a too-fast key breaks the
+    profile's speeds and the controller's tool speed alike). Tried before the controller's own
+    stretch, which costs a lint of a slowed copy per try. A finding of one cause (a key, a term)
+    takes only that cause's change, and only its own spans must clear (the next key's are its own)."""
+    if ctx.motif is None or ctx.show:
+        return None
+    for g in others:
+        if not g.change or g.kind in CONTROLLER_KINDS or g.follows or (f.field and g.field != f.field):
+            continue
+        if ctx.clears(f, g.change, same_cause=bool(f.field)):
+            return dataclasses.replace(f, what=describe(f), field=g.field, fix=g.fix, change=g.change)
+    return None
 
 
 def _finding(kind, joint, links, limit, arr, worse, label, near, value=None) -> Finding:
@@ -391,6 +419,8 @@ class Context:
         self.trajectory = getattr(linter, "trajectory", None)   # a plain trajectory's (t, q), or its loader
         self.tools = getattr(linter, "tools", None)             # runs clean / play --fit on it (.takes.try_tool)
         self.show = linter.causes is not None                   # a show's timeline: its cues advise themselves
+        self.safety_kw = {"safety": getattr(linter, "safety", None), "limit_set": getattr(linter, "limit_set", "normal"),
+                          "limits": getattr(getattr(linter, "controller", None), "limits", None)}
         self.duration = 0.0 if linter.t_first is None else linter.t_last - linter.t_first
         self.samples = linter.n
         self._fit: dict = {}
@@ -451,7 +481,8 @@ class Context:
             if edited is None:
                 self._checked[key] = None
             else:
-                self._checked[key] = self.relint(edited, self.profile, stage=self.stage, hints=False)
+                self._checked[key] = self.relint(edited, self.profile, stage=self.stage, hints=False,
+                                                 **self.safety_kw)
         return self._checked[key]
 
     def clears(self, f, change: dict, same_cause=False) -> bool:
@@ -490,7 +521,7 @@ class Context:
                 self._fit[tool] = None
             else:
                 self._checked[tool] = None
-                self._fit[tool] = self.tools(tool, self.trajectory, self.profile, self.stage)
+                self._fit[tool] = self.tools(tool, self.trajectory, self.profile, self.stage, **self.safety_kw)
         if self._fit[tool] is None:
             self.unchecked = True
         return self._fit[tool]
@@ -578,7 +609,42 @@ def describe(f) -> str:
                 f"{_when(f)}")
     if k == "stale_samples":
         return f"the same reading repeats up to {f.value:.0f} samples in a row {_when(f)} while the arm moves"
+    if k in CONTROLLER_KINDS or k in CONTROLLER_GEOMETRY:
+        return describe_controller(f)
     return f"{k} {_when(f)}"
+
+
+_CONTROLLER_NAMES = {"joint_speed": "speed", "tool_speed": "the tool's speed", "elbow_speed": "the elbow's speed",
+                     "momentum": "the robot's momentum", "power": "the robot's power",
+                     "stopping_time": "the stopping time", "stopping_distance": "the stopping distance",
+                     "torque": "torque"}
+
+
+def describe_controller(f) -> str:
+    """A controller limit's finding in words: the limit set, the value with its unit against the
+    configured limit less the controller's tolerance, the span."""
+    u = UNITS.get(f.kind, "")
+    if f.kind == "holding_torque":
+        return (f"{f.joint} must hold {_num(f.value, u, 1)} against gravity alone (rated {_num(f.limit, u, 0)}) "
+                f"{_when(f)}")
+    if f.kind == "torque":
+        return f"{f.joint} torque reaches {_num(f.value, u, 1)} (rated {_num(f.limit, u, 0)}) {_when(f)}"
+    if f.kind == "plane":
+        name, who = f.links
+        return (f"the {who} is {abs(f.value) * 1000:.0f} mm {'beyond' if f.value > 0 else 'inside'} safety plane "
+                f"{name!r} (the kit keeps {abs(f.limit) * 1000:.0f} mm inside it, the controller's tolerance) {_when(f)}")
+    if f.kind == "tool_orientation":
+        return (f"the tool points {math.degrees(f.value):.1f}° from the cone's axis (the kit keeps within "
+                f"{math.degrees(f.limit):.1f}°: the cone less 3°) {_when(f)}")
+    from ..arm.safety_config import TOLERANCE
+
+    name = _CONTROLLER_NAMES[f.kind]
+    who = f"{f.joint} {name}" if f.joint else name
+    tol = TOLERANCE["joint_speed" if f.kind == "joint_speed" else "speed" if f.kind.endswith("speed") else f.kind]
+    digits = 3 if u in ("s", "m") else 2
+    return (f"{who} reaches {_num(f.value, u, digits)} (the controller's {f.limit_set} limit "
+            f"{_num(f.limit + tol, u, digits)} less its tolerance {_num(tol, u, digits)}: {_num(f.limit, u, digits)}) "
+            f"{_when(f)}")
 
 
 def advise(f, ctx, detail=None, cause=None) -> Finding:
@@ -625,6 +691,12 @@ def _advice(f, ctx, detail):
                 "start with a safe transition (safety.transition / Robot.move_to)", None)
     if k == "stale_samples":
         return what, "run `breathless clean` on the recording (it drops the repeats)", None
+    if k in CONTROLLER_GEOMETRY:
+        return (what, _controller_geometry_fix(f), None)
+    if k in CONTROLLER_KINDS and motif is not None:
+        if f.follows:              # advise() writes the geometry's fix over it: no stretch to try
+            return what, "", None
+        return (what, *_controller_stretch(f, ctx))
     if motif is None:
         return (what, *_trajectory_fix(f, ctx))
     motion = getattr(motif, "motion", None)
@@ -633,6 +705,82 @@ def _advice(f, ctx, detail):
     if motion is not None:
         return _keys_advice(f, ctx, what, motion)
     return _sinusoid_advice(f, ctx, what)
+
+
+def _controller_geometry_fix(f) -> str:
+    """What no timing can fix in the controller's limits: refused, never retimed."""
+    if f.kind == "holding_torque":
+        return ("slowing cannot fix it (gravity does not fall with speed): hold the arm less far out there "
+                "(fold the elbow, lift the shoulder), or lighten the payload")
+    if f.kind == "plane":
+        return "slowing cannot fix it: keep the arm on the allowed side there (change the pose), or move the plane on the pendant"
+    return "slowing cannot fix it: turn the wrist so the tool stays within the cone, or widen it on the pendant"
+
+
+_STRETCH_ORDER = {"joint_speed": 1, "tool_speed": 1, "elbow_speed": 1, "momentum": 1, "power": 1,
+                  "stopping_time": 1, "stopping_distance": 2, "torque": 2}
+"""How each controller quantity falls with a time stretch ×k (≈ 1/kⁿ; power's gravity share ∝ 1/k)."""
+
+
+def _controller_stretch(f, ctx):
+    """``(fix, change)`` for a controller limit of a motif: the uniform time stretch that clears it
+    (``--fix``'s, :func:`~.fix.stretched`), as the edit of every field it changes (freqs, key
+    times, tempo, period, duration), tried on a copy like any change; ``--fix`` finds the smallest."""
+    from ..core import limits
+
+    if ctx.show:
+        return "", None            # a cue's speed: is written by the show's lint
+    data = ctx.data()
+    if data is None or ctx.motif.duration > limits.MAX_FIX_SECONDS:
+        ctx.unchecked = True
+        return FIX_TOOL, None
+    from ..motion.motif import motif_to_dict
+
+    k0 = max(f.value / max(f.limit, 1e-9), 1.0) ** (1.0 / _STRETCH_ORDER[f.kind])
+    for extra in (1.02, 1.15, 1.5, 2.5):
+        k = math.ceil(k0 * extra * 100) / 100
+        try:
+            change = _leaf_changes(data, motif_to_dict(stretched(ctx.motif, k)))
+        except (ValueError, TypeError, KeyError):
+            continue
+        if change and ctx.clears(f, change):
+            return (f"slow the motif down ×{k:.2f} (checked: that stretch clears it; "
+                    f"{', '.join(sorted(change))}); {FIX_TOOL}"), change
+    return _not_found("slowing the whole motif down up to ×" f"{math.ceil(k0 * 2.5 * 100) / 100:.2f}"), None
+
+
+def _beat_timed(motif) -> bool:
+    """Whether anything in ``motif`` counts in beats of its tempo (terms, keys or a path)."""
+    if motif.tempo is None:
+        return False
+    return motif.uses_beats or any(t.beats is not None for m in motif.joints.values() for t in m.terms)
+
+
+def stretched(motif, k: float):
+    """The uniform time stretch ×k; a tempo nothing counts in is left as written."""
+    import dataclasses
+
+    fixed = motif.variant(speed=1.0 / k)
+    return fixed if _beat_timed(motif) else dataclasses.replace(fixed, tempo=motif.tempo)
+
+
+def _leaf_changes(a, b, path="") -> dict:
+    """The ``field path → value`` edits (:func:`apply_change`'s paths) that turn data ``a`` into ``b``."""
+    out = {}
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in b:
+            sub = f"{path}.{key}" if path else str(key)
+            if key not in a:
+                out[sub] = b[key]
+            elif a[key] != b[key]:
+                out.update(_leaf_changes(a[key], b[key], sub))
+        return out
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b) and path:
+        for i, (x, y) in enumerate(zip(a, b)):
+            if x != y:
+                out.update(_leaf_changes(x, y, f"{path}[{i}]"))
+        return out
+    return {path: b} if path else {}
 
 
 def _trajectory_fix(f, ctx):
@@ -651,7 +799,7 @@ def _trajectory_fix(f, ctx):
         who = "the dancer moved" if ctx.recording else "the trajectory takes"
         return (f"re-teach: {who} {f.joint} past its range at {span} (it spans "
                 f"{ctx.q_min[j]:.2f}…{ctx.q_max[j]:.2f} rad, more than a turn fits within ±{f.limit:.2f} rad)"), None
-    if k in SPEED_KINDS:
+    if k in SPEED_KINDS or k in CONTROLLER_KINDS:
         if ctx.show:
             return "", None        # a cue's own terms (tempo, speed:) are written by the show's lint
         words = ("`breathless clean` slows the recording only where needed" if ctx.recording
