@@ -143,6 +143,30 @@ def test_planes_and_tool_cone_are_refused_not_retimed():
     assert f.value == pytest.approx(worst, abs=1e-9) and f.limit == pytest.approx(math.radians(7))
 
 
+
+def test_a_joint_range_is_refused_not_retimed_both_sides():
+    """The configuration's joint position range (base within ±20°, here swung ±0.4 rad ≈ ±22.9°):
+    the kit keeps 5° inside it, so the base's samples beyond ±15° are found on each side, the
+    worst the swing's peak; a swing inside ±15° passes."""
+    t, q = swing(amp=0.4)
+    base = {"name": "ranges", "normal": {**LIMITS, "momentum": 25, "power": 300},
+            "reduced": {**REDUCED, "momentum": 20, "power": 200}}
+    cfg = parse_safety_config({"safety": {**base, "joint_position": [[-20, 20]] + [[-360, 360]] * 5}})
+    found = {f.links: f for f in lint(t, q, "stage", safety=cfg).findings if f.kind == "joint_range"}
+    assert set(found) == {("above",), ("below",)}
+    above, below = found[("above",)], found[("below",)]
+    assert above.joint == below.joint == "shoulder_pan"
+    assert above.value == pytest.approx(q[:, 0].max()) and above.limit == pytest.approx(math.radians(15))
+    assert below.value == pytest.approx(-q[:, 0].min()) and below.limit == pytest.approx(math.radians(15))
+    beyond = np.flatnonzero(q[:, 0] > math.radians(15))          # the samples past +15°, counted by hand
+    assert sum(int(round((e - s) / 0.002)) + 1 for s, e, _ in above.spans) == beyond.size
+    assert "22.9°, above" in above.what and "15.0°" in above.what and "slowing cannot fix it" in above.fix
+    assert "-22.9°, below" in below.what
+    with pytest.raises(RetimeRefused):
+        retime(t, q, "stage", safety=cfg)
+    t2, q2 = swing(amp=math.radians(14))
+    assert not [f for f in lint(t2, q2, "stage", safety=cfg).findings if f.kind == "joint_range"]
+
 def test_gravity_alone_is_refused_and_names_the_payload():
     """5 kg held 0.6 m out from the flange: wrist_2 must hold more than its rated 28 N·m at rest,
     which no slowing changes (holding_torque, refused); a lighter payload only asks a speed."""

@@ -36,6 +36,9 @@ TOLERANCE = {
 """How far outside a limit the safety controller may let the arm go before it stops it
 (SI units, rad): the kit's margin inside every configured limit."""
 
+FULL_RANGE = ((-2 * math.pi, 2 * math.pi),) * 6
+"""Every joint's position range when a configuration gives none (the UR5e's ±360°)."""
+
 GENERAL = ("power", "momentum", "stopping_time", "stopping_distance", "tool_speed", "tool_force",
            "elbow_speed", "elbow_force")
 _FILE_UNITS = {"power": ("W", 1.0), "momentum": ("kg m/s", 1.0), "stopping_time": ("ms", 1e-3),
@@ -85,7 +88,7 @@ class SafetyConfig:
     source: str
     normal: LimitSet
     reduced: LimitSet | None       # None: reduced mode not configured (no trigger plane or input)
-    joint_position: tuple = ((-2 * math.pi, 2 * math.pi),) * 6
+    joint_position: tuple = FULL_RANGE
     payload: Payload = Payload()
     tcp: tuple = (0.0, 0.0, 0.0)
     planes: tuple = ()
@@ -204,9 +207,8 @@ def parse_safety_config(data, source: str = "<config>") -> SafetyConfig:
 def _joint_ranges(p: Problems, data) -> tuple:
     """``joint_position: [[min, max] °] × 6`` (Joint Limits > Position Range, within ±360°) in rad;
     no block: ±2π for every joint."""
-    full = ((-2 * math.pi, 2 * math.pi),) * 6
     if data is None:
-        return full
+        return FULL_RANGE
     ok = isinstance(data, (list, tuple)) and len(data) == 6
     ranges = []
     for r in data if ok else ():
@@ -220,7 +222,7 @@ def _joint_ranges(p: Problems, data) -> tuple:
     if not ok:
         p.add(field="safety.joint_position", what="expected six [min, max] ranges in °, each within "
               f"[-360, 360] with min < max (base, shoulder, elbow, wrist 1, wrist 2, wrist 3), got {data!r}")
-        return full
+        return FULL_RANGE
     return tuple(ranges)
 
 

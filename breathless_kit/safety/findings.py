@@ -24,9 +24,9 @@ from ..core.problems import Problem
 CONTROLLER_KINDS = ("joint_speed", "tool_speed", "elbow_speed", "momentum", "power", "stopping_time",
                     "stopping_distance", "torque")
 """The controller's own limits (its safety configuration, less its tolerance) that slowing fixes."""
-CONTROLLER_GEOMETRY = ("plane", "tool_orientation", "holding_torque")
+CONTROLLER_GEOMETRY = ("plane", "tool_orientation", "joint_range", "holding_torque")
 """The controller's limits no timing can fix: a safety plane, the tool's orientation cone, a
-torque gravity alone asks of a joint (the pose or the payload)."""
+joint's configured position range, a torque gravity alone asks of a joint (the pose or the payload)."""
 
 KINDS = ("position", "velocity", "acceleration", "jerk", "tcp_speed", "self_collision", "floor",
          "stand", "dancer_zone", "discontinuity", "stale_samples", "workspace", "singularity") \
@@ -37,7 +37,7 @@ UNITS = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²", "jer
          "discontinuity": "rad", "stale_samples": "samples", "workspace": "m", "singularity": "m",
          "joint_speed": "rad/s", "tool_speed": "m/s", "elbow_speed": "m/s", "momentum": "kg·m/s",
          "power": "W", "stopping_time": "s", "stopping_distance": "m", "torque": "N·m",
-         "holding_torque": "N·m", "plane": "m", "tool_orientation": "rad"}
+         "holding_torque": "N·m", "plane": "m", "tool_orientation": "rad", "joint_range": "rad"}
 
 INPUT_KINDS = ("discontinuity", "stale_samples")
 """Findings about the input itself (where it starts, readings that repeat): fix these first."""

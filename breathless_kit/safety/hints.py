@@ -633,6 +633,11 @@ def describe_controller(f) -> str:
         name, who = f.links
         return (f"the {who} is {abs(f.value) * 1000:.0f} mm {'beyond' if f.value > 0 else 'inside'} safety plane "
                 f"{name!r} (the kit keeps {abs(f.limit) * 1000:.0f} mm inside it, the controller's tolerance) {_when(f)}")
+    if f.kind == "joint_range":
+        above = f.links == ("above",)
+        angle, bound = (f.value, f.limit) if above else (-f.value, -f.limit)
+        return (f"{f.joint} reaches {math.degrees(angle):.1f}°, {'above' if above else 'below'} its configured "
+                f"position range (the kit keeps within {math.degrees(bound):.1f}°: the range less 5°) {_when(f)}")
     if f.kind == "tool_orientation":
         return (f"the tool points {math.degrees(f.value):.1f}° from the cone's axis (the kit keeps within "
                 f"{math.degrees(f.limit):.1f}°: the cone less 3°) {_when(f)}")
@@ -714,6 +719,9 @@ def _controller_geometry_fix(f) -> str:
                 "(fold the elbow, lift the shoulder), or lighten the payload")
     if f.kind == "plane":
         return "slowing cannot fix it: keep the arm on the allowed side there (change the pose), or move the plane on the pendant"
+    if f.kind == "joint_range":
+        return (f"slowing cannot fix it: keep {f.joint} inside its range there (change the pose), or widen the "
+                "joint's position range on the pendant")
     return "slowing cannot fix it: turn the wrist so the tool stays within the cone, or widen it on the pendant"
 
 

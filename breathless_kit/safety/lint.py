@@ -47,6 +47,7 @@ import numpy as np
 from ..arm.controller import RATE
 from ..arm.profiles import get_profile
 from ..arm.stage import get_stage
+from ..arm.safety_config import FULL_RANGE
 from ..arm.ur5e import JOINT_NAMES
 from ..core.errors import TrajectoryError
 from .controller_limits import ControllerCheck, get_safety
@@ -234,7 +235,8 @@ class Linter:
         self._tcp_speed(te, pe, h, ge)
         self._controller(te, qe, ge, final=False)
         self._geometry(t, q32, g0)
-        if self.safety is not None and (self.safety.planes or self.safety.tool_cone):
+        if self.safety is not None and (self.safety.planes or self.safety.tool_cone
+                                        or self.safety.joint_position != FULL_RANGE):
             self._planes(t, q, g0)
         if self.motif is None:   # a motif's samples are computed, never stale readings
             self._stale(t, q, g0)
@@ -371,8 +373,8 @@ class Linter:
         self._ctl_done = hi + ge
 
     def _planes(self, t, q, g0):
-        """The configuration's safety planes (tool; tool and elbow) and tool orientation cone, each
-        kept the controller's tolerance inside (40 mm, 3°)."""
+        """The configuration's safety planes (tool; tool and elbow), tool orientation cone and joint
+        position ranges, each kept the controller's tolerance inside (40 mm, 3°, 5°)."""
         from ..arm.safety_config import TOLERANCE
         from ..arm.ur5e import dh_frames
 
@@ -397,6 +399,14 @@ class Linter:
             r = np.flatnonzero(ang > lim)
             if r.size:
                 self.spans.add(("tool_orientation", None, ("tool",), lim), r + g0, ang[r], t[r], t[r])
+        tol = TOLERANCE["joint_position"]
+        for j, (lo, hi) in enumerate(self.safety.joint_position):
+            if (lo, hi) == FULL_RANGE[j]:
+                continue
+            for side, value, limit in (("above", q[:, j], hi - tol), ("below", -q[:, j], -(lo + tol))):
+                r = np.flatnonzero(value > limit)   # below: −q past −(min + 5°)
+                if r.size:
+                    self.spans.add(("joint_range", JOINT_NAMES[j], (side,), limit), r + g0, value[r], t[r], t[r])
 
     def _positions(self, t, q, g0):
         lim = self.profile.position
