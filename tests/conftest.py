@@ -26,7 +26,49 @@ def jupyterlab():
 
 
 # The sample shows' songs are rendered by `make setup`, not kept in git; a test run without it
-# renders them here first (a few seconds, once).
+# renders them here first (a few seconds, once). Under xdist the controller loads this file
+# before it starts the workers, so only it renders (workers would write the same files at once).
 from breathless_kit.show.samples import ensure_music as _ensure_music
 
-_ensure_music("media/show")
+if "PYTEST_XDIST_WORKER" not in os.environ:
+    _ensure_music("media/show")
+
+
+# -- Two workers (pytest-xdist, `make test`: -n 2 --dist loadgroup) ---------------------------
+# Much of the suite's wall time is waiting (emulator processes, JupyterLab, Chromium, a driver's
+# restarts), so two workers about halve it even on two cores. What may run side by side:
+# - one test file is one unit of work, on one worker: its module fixtures start once, and the
+#   emulators a file starts on its own loopback addresses (127.0.0.x, one set per file) never
+#   meet a second copy of themselves;
+# - every file that uses the session's JupyterLab (the ``jupyterlab`` fixture) is one unit: one
+#   server and one Chromium for all of them, as in a run without workers;
+# - the longest files go first (LONGEST_FIRST), so no worker is left with a long file at the end
+#   while the other idles. A file not named there keeps its place (a name that no longer
+#   exists is harmless).
+# Without xdist (``pytest tests/test_x.py``) nothing changes but the order of the files.
+LONGEST_FIRST = [
+    # Measured with --durations on a shared two-core machine (see the Makefile's `test`); a
+    # name is a test file's or JUPYTERLAB_GROUP (the files on the session's JupyterLab).
+    "test_samples_workday.py",
+    "jupyterlab",
+    "test_robot_watchdog.py",
+    "test_samples.py",
+    "test_robot_outlive.py",
+]
+JUPYTERLAB_GROUP = "jupyterlab"
+
+
+def pytest_collection_modifyitems(config, items):
+    by_file: dict = {}
+    for item in items:
+        by_file.setdefault(item.path, []).append(item)
+    unit = {path: JUPYTERLAB_GROUP if any("jupyterlab" in it.fixturenames for it in its) else path.name
+            for path, its in by_file.items()}
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    order = sorted(by_file, key=lambda path: rank.get(unit[path], len(rank)))   # stable: the rest keep their order
+    items[:] = [it for path in order for it in by_file[path]]
+    for path, its in by_file.items():
+        group = unit[path] if unit[path] == JUPYTERLAB_GROUP else f"file:{path.name}"
+        for it in its:
+            if next(it.iter_markers("xdist_group"), None) is None:
+                it.add_marker(_pytest.mark.xdist_group(group))

@@ -21,7 +21,7 @@ from breathless_kit.robot.probe import probe
 def test_nothing_listening_is_a_clear_error_at_once():
     t0 = time.monotonic()
     with pytest.raises(NotListening, match="nothing listening"):
-        connect("ur:127.0.0.61", probe_timeout=1.0)
+        connect("ur:127.0.0.63", probe_timeout=1.0)   # no test file listens here (.61 is test_robot_watchdog's, maybe beside it under xdist)
     assert time.monotonic() - t0 < 1.0
 
 
