@@ -57,17 +57,23 @@ chromium:
 iproute2:
 	@$(call debian_tool,ip,iproute2,the LAN tests,echo "the LAN tests (network namespaces) need root and iproute2: they will skip")
 
+# The tests on WORKERS pytest-xdist workers (WORKERS=0: one process, as before): much of the
+# suite's time is waiting (emulator processes, JupyterLab, Chromium, restarts), so two workers
+# about halve it even on two cores. tests/conftest.py keeps each test file on one worker (its
+# fixtures, its emulators' loopback addresses) and the files on the shared JupyterLab together.
+WORKERS ?= 2
+XDIST   := -n $(WORKERS) $(if $(filter-out 0,$(WORKERS)),--dist loadgroup)
 test: setup chromium iproute2
-	@CI=$${CI:-1} SDL_AUDIODRIVER=dummy $(PY) -m pytest -q tests
-	@CI=$${CI:-1} SDL_AUDIODRIVER=dummy $(PY) -m pytest -q --nbmake --nbmake-timeout=300 notebooks
+	@CI=$${CI:-1} SDL_AUDIODRIVER=dummy $(PY) -m pytest -q $(XDIST) tests
+	@CI=$${CI:-1} SDL_AUDIODRIVER=dummy $(PY) -m pytest -q $(XDIST) --nbmake --nbmake-timeout=300 notebooks
 
 # `make test` with a busy process on every core beside it (HOGS=N for another count): the
-# loaded laptop of a show night. Same tests, same timeouts.
+# loaded laptop of a show night. Same tests, same timeouts, same workers.
 HOGS ?=
 test-loaded: setup chromium iproute2
-	@CI=$${CI:-1} SDL_AUDIODRIVER=dummy $(PY) tests/cpu_hogs.py $(if $(HOGS),-n $(HOGS)) -- $(PY) -m pytest -q tests
+	@CI=$${CI:-1} SDL_AUDIODRIVER=dummy $(PY) tests/cpu_hogs.py $(if $(HOGS),-n $(HOGS)) -- $(PY) -m pytest -q $(XDIST) tests
 	@CI=$${CI:-1} SDL_AUDIODRIVER=dummy $(PY) tests/cpu_hogs.py $(if $(HOGS),-n $(HOGS)) -- \
-	  $(PY) -m pytest -q --nbmake --nbmake-timeout=300 notebooks
+	  $(PY) -m pytest -q $(XDIST) --nbmake --nbmake-timeout=300 notebooks
 
 # The fuzz suite with many more generated examples, the 10^7-row CSV and the 24-hour motif
 # (a few minutes; `make test` runs the same tests with fewer examples).
