@@ -60,9 +60,10 @@ iproute2:
 # The tests on WORKERS pytest-xdist workers (WORKERS=0: one process, as before): much of the
 # suite's time is waiting (emulator processes, JupyterLab, Chromium, restarts), so two workers
 # about halve it even on two cores. tests/conftest.py keeps each test file on one worker (its
-# fixtures, its emulators' loopback addresses) and the files on the shared JupyterLab together.
+# fixtures, its emulators' loopback addresses), the files on the shared JupyterLab together, and
+# hands out the longest first (--no-loadscope-reorder: xdist would order them by test count).
 WORKERS ?= 2
-XDIST   := -n $(WORKERS) $(if $(filter-out 0,$(WORKERS)),--dist loadgroup)
+XDIST   := -n $(WORKERS) $(if $(filter-out 0,$(WORKERS)),--dist loadgroup --no-loadscope-reorder)
 test: setup chromium iproute2
 	@CI=$${CI:-1} SDL_AUDIODRIVER=dummy $(PY) -m pytest -q $(XDIST) tests
 	@CI=$${CI:-1} SDL_AUDIODRIVER=dummy $(PY) -m pytest -q $(XDIST) --nbmake --nbmake-timeout=300 notebooks
