@@ -59,7 +59,7 @@ iproute2:
 
 # The tests on WORKERS pytest-xdist workers (WORKERS=0: one process, as before): much of the
 # suite's time is waiting (emulator processes, JupyterLab, Chromium, restarts), so two workers
-# about halve it even on two cores. tests/conftest.py keeps each test file on one worker (its
+# overlap much of it even on two cores. tests/conftest.py keeps each test file on one worker (its
 # fixtures, its emulators' loopback addresses), the files on the shared JupyterLab together, and
 # hands out the longest first (--no-loadscope-reorder: xdist would order them by test count).
 WORKERS ?= 2

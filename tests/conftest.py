@@ -36,7 +36,7 @@ if "PYTEST_XDIST_WORKER" not in os.environ:
 
 # -- Two workers (pytest-xdist, `make test`: -n 2 --dist loadgroup) ---------------------------
 # Much of the suite's wall time is waiting (emulator processes, JupyterLab, Chromium, a driver's
-# restarts), so two workers about halve it even on two cores. What may run side by side:
+# restarts), so two workers overlap much of it even on two cores. What may run side by side:
 # - one test file is one unit of work, on one worker: its module fixtures start once, and the
 #   emulators a file starts on its own loopback addresses (127.0.0.x, one set per file) never
 #   meet a second copy of themselves;
