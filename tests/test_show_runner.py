@@ -175,7 +175,10 @@ def test_state_file_survives_kill_at_any_instant(tmp_path):
     last = -1.0
     for _ in range(4):
         p = subprocess.Popen([sys.executable, "-c", writer, str(path)])
-        time.sleep(0.3 + rng.uniform(0, 0.3))
+        deadline = time.monotonic() + 60                      # the writer writing (its start is slow on a busy machine)
+        while time.monotonic() < deadline and (not path.exists() or load_state(path).position == last):
+            time.sleep(0.01)
+        time.sleep(rng.uniform(0, 0.3))                       # then killed at a random instant of its writing
         p.send_signal(signal.SIGKILL)
         p.wait()
         s = load_state(path)                                 # always a whole state, never half of one
