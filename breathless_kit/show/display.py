@@ -409,6 +409,8 @@ class CueDisplay:
                         self._admit(conn)
                 else:
                     conn = key.fileobj
+                    if conn not in self._pending:   # dropped earlier in this round (made room for a newer one)
+                        continue
                     self._sel.unregister(conn)
                     self._pending.pop(conn, None)
                     with self._lock:
