@@ -138,6 +138,18 @@ def _config(tmp_path, name, extra="", reduced_stop=500):
     return path
 
 
+def _clients(host):
+    """The kit's robot, a raw RTDE receiver and a connected dashboard client on one emulator."""
+    import dashboard_client
+    import rtde_receive
+
+    robot = connect(f"ur:{host}", profile="ur5e")
+    receive = rtde_receive.RTDEReceiveInterface(host)
+    dashboard = dashboard_client.DashboardClient(host)
+    dashboard.connect()
+    return robot, receive, dashboard
+
+
 def _status(receive, dashboard):
     """What the controller shows: (RTDE safety_mode, safety_status_bits, the dashboard's safetystatus)."""
     time.sleep(0.05)
@@ -179,8 +191,6 @@ def test_a_servoj_stream_that_crosses_a_tool_plane_is_slowed_then_protective_sto
     slowed by the controller before the plane (the slider, target_speed_fraction, stays 1.0) and
     stopped with the plane named; the arm, measured, stands just short of the plane — unslowed, a
     stop at the plane would have carried it 0.4 m/s · (2 ms + 1.4/(2 · 20) s) ≈ 15 mm past. robot.recover() clears the stop and the arm moves back out."""
-    import dashboard_client
-    import rtde_receive
 
     y_wall = 0.25
     path = _config(tmp_path, "wall", "  planes:\n    - {name: wall, point: [0, %g, 0], normal: [0, 1, 0], restrict: tool}"
@@ -189,10 +199,7 @@ def test_a_servoj_stream_that_crosses_a_tool_plane_is_slowed_then_protective_sto
     cross = _between(short[1][-1, 0], _pan_for_y(y_wall + 0.05), seconds=0.5)
     assert ur5e.fk(short[1][-1])[1, 3] == pytest.approx(y_wall - 0.05, abs=1e-9)   # the hand geometry holds
     with start_emulator("127.0.0.174", safety=path) as emu:
-        robot = connect(f"ur:{emu.host}", profile="ur5e")
-        receive = rtde_receive.RTDEReceiveInterface(emu.host)
-        dashboard = dashboard_client.DashboardClient(emu.host)
-        dashboard.connect()
+        robot, receive, dashboard = _clients(emu.host)
         try:
             robot.move_to_start(*short)
             robot.play(*short)
@@ -326,8 +333,6 @@ def test_crossing_a_trigger_plane_faster_than_the_reduced_set_allows_protective_
     1.4 mm) plays on in reduced mode; a fast one (about 0.9 rad/s there: 8 mm) cannot be braked
     within the reduced limit in time — the controller stops it, naming the stopping distance and
     the reduced set, just past the plane. In reduced mode RTDE and the dashboard show REDUCED."""
-    import dashboard_client
-    import rtde_receive
 
     from breathless_kit.arm.controller import DT, PROTECTIVE_DECELERATION
 
@@ -338,10 +343,7 @@ def test_crossing_a_trigger_plane_faster_than_the_reduced_set_allows_protective_
     pan = fast[1][:, 0]
     crossing = float(np.gradient(pan, DT)[np.argmax(pan > _pan_for_y(0.25))])    # the swing's speed at the plane
     with start_emulator("127.0.0.176", safety=path) as emu:
-        robot = connect(f"ur:{emu.host}", profile="ur5e")
-        receive = rtde_receive.RTDEReceiveInterface(emu.host)
-        dashboard = dashboard_client.DashboardClient(emu.host)
-        dashboard.connect()
+        robot, receive, dashboard = _clients(emu.host)
         try:
             robot.move_to_start(*slow)
             assert emu.status()["limit_set"] == "normal"

@@ -376,11 +376,10 @@ class Linter:
         """The configuration's safety planes (tool; tool and elbow), tool orientation cone and joint
         position ranges, each kept the controller's tolerance inside (40 mm, 3°, 5°)."""
         from ..arm.safety_config import TOLERANCE
-        from ..arm.ur5e import dh_frames
+        from ..arm.safety_geometry import watched
 
-        frames = dh_frames(q)
-        tool = frames[5][:, :3, 3] + np.einsum("nij,j->ni", frames[5][:, :3, :3], np.asarray(self.safety.tcp, float))
-        elbow = frames[1][:, :3, 3]
+        w = watched(q, self.safety.tcp)
+        tool, elbow = w["tool"], w["elbow"]
         tol = TOLERANCE["plane"]
         for plane in self.safety.planes:
             if plane.restrict == "trigger_reduced":
@@ -393,7 +392,7 @@ class Linter:
                     self.spans.add(("plane", None, (plane.name, who), -tol), r + g0, d[r], t[r], t[r])
         if self.safety.tool_cone is not None:
             axis, angle = self.safety.tool_cone
-            z = frames[5][:, :3, 2]
+            z = w["tool_axis"]
             ang = np.arccos(np.clip(z @ (np.asarray(axis, float) / np.linalg.norm(axis)), -1.0, 1.0))
             lim = angle - TOLERANCE["tool_orientation"]
             r = np.flatnonzero(ang > lim)

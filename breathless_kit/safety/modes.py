@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..arm.safety_config import TOLERANCE, SafetyConfig
-from ..arm.ur5e import JOINT_NAMES, dh_frames
+from ..arm.ur5e import JOINT_NAMES
 from .controller_limits import LimitSpan, controller_quantities
 
 MODES = ("normal", "reduced")
@@ -34,8 +34,9 @@ CHECKED = ("momentum", "power", "tool_speed", "elbow_speed", "stopping_time", "s
 
 def tool_position(q, tcp=(0.0, 0.0, 0.0)) -> np.ndarray:
     """The TCP (``tcp`` m in ``tool0``) in the base frame, (N, 3) m, for q (N, 6) rad."""
-    last = dh_frames(np.asarray(q, dtype=float).reshape(-1, 6))[-1]
-    return last[:, :3, 3] + np.einsum("nij,j->ni", last[:, :3, :3], np.asarray(tcp, dtype=float))
+    from ..arm.safety_geometry import watched
+
+    return watched(q, tcp)["tool"]
 
 
 def triggered(q, config: SafetyConfig) -> np.ndarray:
