@@ -195,3 +195,23 @@ def test_clean_of_a_6_decimal_recording_is_clean_of_its_twin(tmp_path, capsys):
         assert said[1] is None          # neither needed slowing after smoothing
     else:
         assert float(said[1].group(1)) == pytest.approx(float(said[0].group(1)), rel=0.02)
+
+
+def test_late_in_a_long_show_the_verdict_is_the_one_at_its_start():
+    """Hour 8 of a show: times computed as start + i/500 carry float rounding of a few ulps
+    (3.6e-12 s at 28 800 s, 2e-9 of a step), more than equal steps allow; they still come from a
+    uniform clock, judged so (faster), with the findings and values of the same motion at t = 0."""
+    from breathless_kit.safety.lint import _uniform_step
+
+    t, q = sines(1.5)
+    late = 28_800.0 + np.arange(t.size) / 500.0
+    steps = np.diff(late)
+    assert np.ptp(steps) > 1e-9 * 0.002                     # unequal steps, by rounding alone
+    assert _uniform_step(late) == pytest.approx(0.002, rel=1e-9)
+    early, later = lint(t, q), lint(late, q)
+    assert not early.ok and [(f.kind, f.joint) for f in later.findings] == [(f.kind, f.joint) for f in early.findings]
+    for a, b in zip(early.findings, later.findings):
+        assert b.value == pytest.approx(a.value, rel=1e-6)
+    # stamps jittered by 1 µs are not a uniform clock: judged step by step, as before
+    jitter = late + np.random.default_rng(0).uniform(-1e-6, 1e-6, late.size)
+    assert _uniform_step(jitter) is None

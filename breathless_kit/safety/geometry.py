@@ -34,14 +34,16 @@ class Clearances:
     exact_fraction: float = 0.0
 
 
-def _exact(q, stage: Stage, profile, zone_active: bool, anchors: bool = False):
+def _exact(q, stage: Stage, profile, zone_active: bool, self_clearance=None):
     """Distances for poses ``q`` (n, 6): dict check → (K, n) array, exact wherever they are
-    below the check's clearance (above it they may be lower bounds). For ``anchors`` the
-    self-distances are exact throughout: they bound their neighbours."""
+    below the check's clearance (above it they may be lower bounds). ``self_clearance`` (n,)
+    replaces the profile's self-clearance pose by pose (the anchors of :func:`clearances` need
+    the exact distance wherever it could decide a neighbour)."""
     model = col.capsule_model(stage.tool_length, stage.tool_radius)
     a, b = col._segments_arm_plane(q, model)
     out = {"self": col.self_distances(q, stage.tool_length, stage.tool_radius,
-                                      clearance=None if anchors else profile.self_clearance, segments=(a, b))}
+                                      clearance=profile.self_clearance if self_clearance is None else self_clearance,
+                                      segments=(a, b))}
     env = [col.CAPSULE_LINKS.index(n) for n in col.ENV_LINKS]
     ea, eb = col._to_base(a[env], q), col._to_base(b[env], q)
     rad = model[3][env]
@@ -69,16 +71,27 @@ def clearances(q, stage: Stage, profile, stride: int = 16) -> Clearances:
     anchors = np.arange(0, n, stride)
     if anchors[-1] != n - 1:
         anchors = np.append(anchors, n - 1)
-    coarse = _exact(q[anchors], stage, profile, zone, anchors=True)
-    # Nearest anchor at or before each sample, and the bound on how far each sample moved.
-    which = np.minimum(np.arange(n) // stride, anchors.size - 1)
-    dq = np.abs(q - q[anchors][which])
+    # Nearest anchor at or before each sample (sample i's is anchor i // stride: the first
+    # ``groups`` anchors own ``stride`` samples each), and the bound on how far each sample moved
+    # from it (the weights in q's precision, 1e-5 larger to cover its rounding).
+    groups = -(-n // stride)
+
+    def owner(per_anchor):   # per anchor → per sample
+        return np.repeat(per_anchor[:groups], stride, axis=0)[:n]
+
+    dq = np.abs(q - owner(q[anchors]))
     tl, tr = stage.tool_length, stage.tool_radius
-    move_self = dq @ col.lipschitz_weights(tl, tr, col.CAPSULE_LINKS, pan=False)
-    move_env = dq @ col.lipschitz_weights(tl, tr, col.ENV_LINKS, pan=True)
+    weights = [(col.lipschitz_weights(tl, tr, links, pan=pan) * (1 + 1e-5)).astype(q.dtype)
+               for links, pan in ((col.CAPSULE_LINKS, False), (col.ENV_LINKS, True))]
+    move_self, move_env = dq @ weights[0], dq @ weights[1]
+    # An anchor's self-distance decides its block only where it is below the clearance plus the
+    # most the block moves; above that, the cheap lower bound certifies the block as well.
+    block = np.zeros(anchors.size, move_self.dtype)
+    block[:groups] = np.pad(move_self, (0, groups * stride - n)).reshape(groups, stride).max(1)
+    coarse = _exact(q[anchors], stage, profile, zone, self_clearance=thr["self"] + block)
     need = np.zeros(n, dtype=bool)
     for name, d in coarse.items():
-        worst = d.min(axis=0)[which] - (move_self if name == "self" else move_env)
+        worst = owner(d.min(axis=0)) - (move_self if name == "self" else move_env)
         need |= worst <= thr[name]
     need[anchors] = False
     exact_idx = np.flatnonzero(need)

@@ -21,7 +21,8 @@ the rounding allowed for), and a motion truly over a limit is reported with its 
 within the averaging of a 22 ms stencil (a 2 Hz motion: −1 %) plus the 1 % of rounding.
 Full-precision data (δ = 0) is checked sample to sample exactly as before. Rounded times
 (``t`` written to 6 decimals at a rate that does not divide 1e6) count as uniform when
-their steps differ by no more than their own rounding.
+their steps differ by no more than their own rounding, and so do the times of a long
+timeline computed as start + i·dt, off it by float rounding alone (:func:`_uniform_step`).
 
 Checks: position, velocity, acceleration, jerk, TCP speed (slower near the dancer
 zone), self-collision, floor, stand, dancer zone (see :mod:`.geometry`),
@@ -90,6 +91,14 @@ def _precision(x):
     x = x.reshape(x.shape[0], -1) if x.ndim else x.reshape(1, 1)
     if x.shape[0] < 2 or not np.isfinite(x).all():
         return None
+    scale = max(float(np.abs(x).max()), 1.0)
+    tol9 = 1e-3 + scale * 1e9 * 4e-16
+    head = x[:200]   # full-precision data (every motif, every show) is told from its first rows
+    if not np.all(head.astype(np.float32) == head):
+        s = np.diff(head, axis=0).ravel()
+        s = s[s != 0] * 1e9
+        if s.size >= 8 and not np.all(np.abs(s - np.rint(s)) < tol9):
+            return 0.0
     d = np.diff(x, axis=0).ravel()
     d = d[d != 0]
     if d.size > 50000:
@@ -99,9 +108,8 @@ def _precision(x):
     if np.all(x.astype(np.float32) == x):
         step = float(np.spacing(np.float32(np.abs(x).max())))
         return step if step <= MAX_PRECISION else 0.0
-    scale = max(float(np.abs(x).max()), 1.0)
     s = d * 1e9   # off the finest grid (full-precision floats): off every coarser one too
-    if not np.all(np.abs(s - np.rint(s)) < 1e-3 + scale * 1e9 * 4e-16):
+    if not np.all(np.abs(s - np.rint(s)) < tol9):
         return 0.0
     for digits in range(10):   # the coarsest grid the changes sit on
         s = d * 10.0 ** digits
@@ -222,9 +230,11 @@ class Linter:
             self.t_first = float(t[0])
             self._discontinuity(t, q)
         g0 = self.n  # global index of t[0]
-        self.q_min = np.minimum(self.q_min, q.min(axis=0))
-        self.q_max = np.maximum(self.q_max, q.max(axis=0))
-        self._positions(t, q, g0)
+        lo, hi = _column_range(q)
+        self.q_min = np.minimum(self.q_min, lo)
+        self.q_max = np.maximum(self.q_max, hi)
+        if (np.maximum(hi, -lo) > self.profile.position).any():
+            self._positions(t, q, g0)
         h = self.tail_t.size
         te = np.concatenate([self.tail_t, t])
         qe = np.concatenate([self.tail_q, q])
@@ -274,22 +284,18 @@ class Linter:
             t_step = _precision(te[max(h - 1, 0):])
             self._q_step = self._q_step if q_step is None else q_step
             self._t_step = self._t_step if t_step is None else t_step
-        span = float(steps.max() - steps.min())
         dt = float(te[-1] - te[0]) / steps.size
-        uniform = span <= 1e-9 * dt
-        if not uniform and 0 < self._t_step <= 0.01 * dt:
-            # times rounded from a uniform clock (300 Hz at 6 decimals): each within half a step
-            # of its rounding of t0 + i·dt; jittered stamps drift further and stay uneven
-            ideal = te[0] + dt * np.arange(te.size)
-            uniform = float(np.abs(te - ideal).max()) <= 0.51 * self._t_step + 1e-9 * dt
+        uniform = _uniform_step(te, self._t_step) is not None
         self._stencils = stencils(self._q_step, dt, self.profile)
+        prev = None   # the last order's difference, when its step was 1 sample (the next is its difference)
         for order, kind in enumerate(("velocity", "acceleration", "jerk"), start=1):
             m, tol = self._stencils[order - 1]
             width = order * m
             if qe.shape[0] <= width:
                 break
             if uniform:
-                d = _wide_difference(qe, order, m)
+                d = np.diff(prev, axis=0) if m == 1 and prev is not None else _wide_difference(qe, order, m)
+                prev = d if m == 1 else None
                 scale = (m * dt) ** order
                 allow = tol
             else:   # divided differences over samples m apart; the rounding allowed for at their spacing
@@ -305,6 +311,8 @@ class Linter:
                 continue
             limit = getattr(self.profile, kind)
             lim = limit * scale + (allow if np.ndim(allow) == 0 else allow[first:])
+            if np.ndim(lim) == 1 and max(seg.max(), -seg.min()) <= lim.min():
+                continue   # the common case, told by two whole-array reductions (a per-joint one is ~20× slower)
             bad = np.abs(seg) > lim
             if not bad.any():
                 continue
@@ -347,9 +355,8 @@ class Linter:
         a = max(lo - 2, 0)
         b = min(hi + 2, te.size)
         tt, qq = te[a:b], qe[a:b]
-        steps = np.diff(tt)
-        h = float(steps.mean())
-        x = h if float(steps.max() - steps.min()) <= 1e-9 * h else tt   # uniform: the scalar step (faster)
+        h = _uniform_step(tt)
+        x = tt if h is None else h   # uniform: the scalar step (faster)
         qd = np.gradient(qq, x, axis=0, edge_order=order)
         qdd = np.gradient(qd, x, axis=0, edge_order=order)
         r0, r1 = lo - a, hi - a
@@ -497,6 +504,38 @@ class Linter:
                         duration=dur, omitted=self.spans.omitted,
                         controller=None if self.safety is None else f"{self.safety.name} {self.limit_set}")
         return group(self, report, lint_motif)
+
+
+def _uniform_step(t, t_step: float = 0.0) -> float | None:
+    """The step (s) of times ``t`` (N ≥ 2,) when they come from a uniform clock, else None: steps
+    equal to 1e-9 of the step; or each time within 8 float ulps of t0 + i·dt (a long timeline
+    computed as start + i·dt: at 8 h one ulp is 3.6e-12 s, 2e-9 of a 2 ms step, so its steps
+    differ by more than the first test allows); or, for times rounded to ``t_step`` (300 Hz
+    written to 6 decimals), within half that step. Jittered stamps drift further: uneven."""
+    if t.size < 2:
+        return None
+    steps = np.diff(t)
+    dt = float(t[-1] - t[0]) / steps.size
+    if float(steps.max() - steps.min()) <= 1e-9 * dt:
+        return dt
+    allowed = 8 * float(np.spacing(max(abs(float(t[0])), abs(float(t[-1]))))) + 1e-9 * dt
+    if 0 < t_step <= 0.01 * dt:
+        allowed = max(allowed, 0.51 * t_step + 1e-9 * dt)
+    ideal = t[0] + dt * np.arange(t.size)
+    return dt if float(np.abs(t - ideal).max()) <= allowed else None
+
+
+def _column_range(q, rows: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """Each column's min and max of ``q`` (N, k): ``q.min(axis=0)`` reduces a narrow array row by
+    row (~15× slower at k = 6); folding ``rows`` rows into one wide row first reduces contiguously."""
+    n, k = q.shape
+    m = n - n % rows
+    parts = [q[m:]] if m < n else []
+    if m:
+        wide = q[:m].reshape(-1, rows * k)
+        parts += [wide.min(axis=0).reshape(rows, k), wide.max(axis=0).reshape(rows, k)]
+    both = np.concatenate(parts)
+    return both.min(axis=0), both.max(axis=0)
 
 
 def _wide_difference(q, order: int, m: int) -> np.ndarray:
