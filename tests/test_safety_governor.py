@@ -8,6 +8,7 @@ from hypothesis.extra.numpy import arrays
 from breathless_kit.arm import ur5e
 from breathless_kit.motion.motif import load_motif
 from breathless_kit.safety import Governor, GovernorFault, get_profile, motif_state
+from breathless_kit.safety.controller_limits import QUANTITIES
 
 DT = 0.002
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -93,7 +94,9 @@ def test_no_emitted_sample_violates(seed, kind, profile, chunked):
         # the ramp ends at rest (its last steps fade as jerk·t²)
         tail = np.vstack([start_history(q0), emitted])[-3:]
         assert np.all(np.abs(np.diff(tail, axis=0)) / DT <= 2 * p.jerk * DT**2)
-        assert fault.finding.kind in ("position", "velocity", "acceleration")
+        # the profile's limits, or the controller's (the default `stage` configuration's tool speed:
+        # a 3 Hz sine of 0.6 rad under the `ur5e` profile outruns it, seed 225955)
+        assert fault.finding.kind in ("position", "velocity", "acceleration", *QUANTITIES)
 
 
 @settings(max_examples=25, deadline=None)
