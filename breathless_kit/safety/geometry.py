@@ -1,12 +1,14 @@
 """Clearance checks over whole trajectories: self-collision, floor, stand, dancer zone.
 
 Exact capsule distances cost a few microseconds per pose, too much for an 8-hour
-show at 500 Hz. :func:`clearances` computes them exactly on every ``stride``-th
-sample and certifies the samples in between with the Lipschitz bound of
+show at 500 Hz. :func:`clearances` computes them on every ``stride``-th sample (an
+anchor) and certifies the samples in between with the Lipschitz bound of
 :func:`collision.lipschitz_weights`: a pose within ``Σ L_j |Δq_j|`` of a pose that
-is well clear is clear too. Only samples the bound cannot certify get the exact
-computation — so every sample is checked, and the answer is the same as checking
-each one exactly.
+is well clear is clear too. An anchor's pair distance is exact wherever it could
+decide its block (below the clearance plus the most the block moves); elsewhere a
+cheap lower bound, above that, certifies the block as well. Only samples the bound
+cannot certify get the exact computation — so every sample is checked, and the
+answer is the same as checking each one exactly.
 """
 from __future__ import annotations
 
