@@ -138,10 +138,17 @@ def parse_safety_config(data, source: str = "<config>") -> SafetyConfig:
     """A :class:`SafetyConfig` from the mapping of a file's ``safety:`` block; a UserError
     naming every wrong field otherwise."""
     p = Problems(source)
-    if isinstance(data, dict) and "safety" in data:
+    wrapped = isinstance(data, dict) and "safety" in data
+    if wrapped:
         data = data["safety"]
+    if isinstance(data, dict) and not wrapped and "normal" not in data:
+        raise UserError(f"{source}: not a safety configuration (a mapping with no safety: block and no normal: "
+                        "limit set); expected a safety: mapping with normal: and reduced: limit sets")
     if not isinstance(data, dict):
-        raise UserError(f"{source}: expected a safety: mapping with normal: and reduced: limit sets")
+        found = {type(None): "nothing", str: "text", list: "a list", bool: "a yes/no"}.get(
+            type(data), "a number" if isinstance(data, (int, float)) else type(data).__name__)
+        raise UserError(f"{source}: not a safety configuration (it holds {found}, not a mapping); expected a "
+                        "safety: mapping with normal: and reduced: limit sets")
     normal = _limit_set(p, data.get("normal"), "safety.normal")
     # ``reduced: none`` (or no block): reduced mode is not configured, as on a factory-new pendant
     has_reduced = data.get("reduced", "none") not in (None, "none")
@@ -226,18 +233,51 @@ def _joint_ranges(p: Problems, data) -> tuple:
     return tuple(ranges)
 
 
+def shipped_safety_configs() -> list[str]:
+    """The names of the shipped configurations (``arm/safety_configs/*.yaml``)."""
+    return sorted(f.stem for f in CONFIG_DIR.glob("*.yaml"))
+
+
+def is_shipped_name(name_or_path) -> bool:
+    """True when ``name_or_path`` names a shipped configuration: a bare name (no suffix, no folder)
+    with a file in ``arm/safety_configs``. A bare name wins over a file of that name in the current
+    folder (give ``./stage`` for that one)."""
+    text = str(name_or_path)
+    return (bool(text) and Path(text).name == text and not Path(text).suffix
+            and text not in (".", "..") and (CONFIG_DIR / f"{text}.yaml").is_file())
+
+
+def safety_config_path(name_or_path) -> Path:
+    """The file a ``--safety`` value means: the shipped one of that name, or the path itself when
+    something is there (a file, or a folder or an unreadable file that the reading then names);
+    otherwise a UserError that says which of the two it is not."""
+    text = str(name_or_path)
+    if is_shipped_name(text):
+        return CONFIG_DIR / f"{text}.yaml"
+    path = Path(text)
+    try:
+        there = path.exists() or path.is_symlink()
+    except OSError:          # a folder on the way that cannot be searched: the reading names it
+        there = True
+    if there:
+        return path
+    shipped = ", ".join(shipped_safety_configs())
+    if path.suffix or path.name != text:
+        raise UserError(f"safety configuration {text!r}: no such file; give the path of a YAML file with a "
+                        f"safety: block, or a shipped name ({shipped})")
+    raise UserError(f"safety configuration {text!r}: neither a shipped name nor a file; use one of {shipped} "
+                    "or a YAML file's path")
+
+
 def load_safety_config(name_or_path) -> SafetyConfig:
-    """A shipped configuration by name (``stage``) or a YAML file of the artist's own."""
+    """A shipped configuration by name (``stage``) or a YAML file of the artist's own (any name:
+    :func:`safety_config_path`). A file that cannot be read, is not UTF-8 YAML, holds no mapping or
+    not a safety configuration: a UserError naming the file (and the field)."""
     from ..core.files import read_text_bounded
     from ..core.limits import MAX_TEXT_BYTES
-    from ..core.safeyaml import load_yaml
+    from ..core.safeyaml import YamlError, load_yaml
 
-    path = Path(name_or_path)
-    if not path.suffix:
-        path = CONFIG_DIR / f"{name_or_path}.yaml"
-        if not path.exists():
-            shipped = ", ".join(sorted(f.stem for f in CONFIG_DIR.glob("*.yaml")))
-            raise UserError(f"safety configuration {name_or_path!r}: not shipped; use one of {shipped} or a file")
+    path = safety_config_path(name_or_path)
     try:   # read once per version of the file: the design panel asks on every slider move
         st = path.stat()
         key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
@@ -245,8 +285,12 @@ def load_safety_config(name_or_path) -> SafetyConfig:
         key = None   # read_text_bounded says what is wrong with the path
     if key in _LOADED:
         return _LOADED[key]
-    config = parse_safety_config(load_yaml(read_text_bounded(path, MAX_TEXT_BYTES, "safety configuration"), str(path)),
-                                 str(path))
+    text = read_text_bounded(path, MAX_TEXT_BYTES, "safety configuration (a YAML file)")
+    try:
+        data = load_yaml(text, f"{path} (a safety configuration)")
+    except YamlError as e:
+        raise UserError(str(e)) from None
+    config = parse_safety_config(data, str(path))
     if key is not None:
         if len(_LOADED) >= 32:
             _LOADED.clear()

@@ -176,11 +176,9 @@ def get_safety(safety=DEFAULT_SAFETY):
     None (no controller checks). Shipped configurations are read once."""
     if safety is None or isinstance(safety, SafetyConfig):
         return safety
-    from pathlib import Path
+    from ..arm.safety_config import is_shipped_name, load_safety_config
 
-    from ..arm.safety_config import load_safety_config
-
-    if Path(str(safety)).suffix:          # the artist's own file: read as it is now
+    if not is_shipped_name(safety):       # the artist's own file (any name): read as it is now
         return load_safety_config(safety)
     return _load(str(safety))
 
