@@ -67,6 +67,7 @@ during a stream.
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from dataclasses import asdict, dataclass, field
@@ -91,6 +92,16 @@ log = logging.getLogger("breathless_kit.robot")
 
 START_TOLERANCE = 0.02
 """Largest |q_now − q[0]| per joint (rad) at which ``play`` starts without ``move_to``."""
+ARRIVE_TOLERANCE = 1e-3
+"""Largest |measured q − last command| per joint (rad) at which the arm has arrived: where
+:meth:`Robot.move_to` (and any stream ending at rest) returns (≈ 1 mm at the UR5e's reach)."""
+REST_SPEED = 0.01
+"""Joint speed (rad/s) below which commands have come to rest (a stream ending slower waits for the
+arm) and the measured arm is at rest."""
+MIN_SCALING = 0.05
+"""The speed factor the arrival bound assumes at the least: with the pendant's slider (or the
+controller's own scaling) below 5 % the arm is as good as held, and the wait ends in a fault within
+twenty times the figure at full speed instead of waiting for ever."""
 
 
 
@@ -252,6 +263,12 @@ class StreamStats:
     profile_ms: dict | None = field(default=None, repr=False)
     """Where the periods went (a backend that streams one sample a period: the UR's
     :func:`~breathless_kit.robot.ur.period_profile`): per part p50/p99/max (ms) and count."""
+    arrival_s: float = 0.0
+    """Controller seconds from the last command sent to the measured arm's arrival there (a stream
+    ending at rest: :meth:`Robot.arrive`); 0 when the arm kept up or the stream ended moving."""
+    lag_rad: float = 0.0
+    """The largest |measured q − last command| per joint (rad) when the last command went out: how far
+    a lagging arm was behind the stream's end."""
 
     def to_dict(self) -> dict:
         """The stats JSON of ``breathless play --stats`` (without the arrays and the profile)."""
@@ -259,6 +276,8 @@ class StreamStats:
         d.pop("q_sent")
         d.pop("stopped_early")
         d.pop("profile_ms")
+        d.pop("arrival_s")
+        d.pop("lag_rad")
         return d
 
 
@@ -543,7 +562,8 @@ class Robot:
 
     def _governed(self, t, q, lookahead, gain, stop, on_sample) -> StreamStats:
         try:
-            return self._stream(t, q, lookahead, gain, stop, on_sample)
+            stats = self._stream(t, q, lookahead, gain, stop, on_sample)
+            return stats if stats.stopped_early else self.arrive(stats, lookahead, gain, stop)
         except GovernorFault as e:
             raise GovernorStop.of(e) from None
         except (RobotFault, UserError):
@@ -557,13 +577,88 @@ class Robot:
                 pass
             raise
 
+    # -- a lagging arm: waiting for it at the end of a stream ----------------------------------
+    def arm_now(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """The measured arm for :meth:`arrive`: (q (6,) rad, qd (6,) rad/s, controller time s, speed
+        factor) — the factor the controller applies to the commanded speeds now (RTDE
+        ``speed_scaling`` × ``target_speed_fraction``: its own limiter times the pendant's slider;
+        1 where nothing slows the arm). Raises the typed fault in force (a protective stop, …)."""
+        s = self.state()
+        return s.q, s.qd, s.timestamp, 1.0
+
+    def _idle(self, seconds: float):
+        """Let ``seconds`` pass with the last command held (the controller keeps servoing it)."""
+        time.sleep(seconds)
+
+    def arrive(self, stats: StreamStats, lookahead: float = 0.1, gain: float = 600, stop=None) -> StreamStats:
+        """After a stream: when its commands ended at rest (below :data:`REST_SPEED`), wait until the
+        measured arm has arrived at the last one — within :data:`ARRIVE_TOLERANCE` per joint and at
+        rest — however long the controller's scaling makes a lagging arm take, but no longer than
+        :func:`arrival_bound` (then the arm is braked and a :class:`RobotFault` says why). The wait
+        runs where the stream ran (the driver process): :meth:`request_stop` (and ``stop``) end it
+        at once with :meth:`stop` (``stats.stopped_early``), and a fault meanwhile is raised as in the
+        stream. A stream ending moving returns at once (the next one continues the commands; a
+        lagging arm then lags it: ``stats.lag_rad``). Sets ``stats.arrival_s`` and ``stats.lag_rad``."""
+        from .emulator.motion import servo_time_constant
+
+        stop = self._stop_flag(stop)
+        try:
+            rate, _ = self._command_rates()
+            target = np.array(self._start_q(), dtype=float)
+            q, qd, t0, factor = self.arm_now()
+            stats.lag_rad = float(np.abs(target - q).max())
+            if np.abs(rate).max() > REST_SPEED:
+                if stats.lag_rad > ARRIVE_TOLERANCE:
+                    self.note(f"stream ended moving {stats.lag_rad:.3f} rad behind its last command (speed factor "
+                              f"{factor:.2f}): the next stream starts behind")
+                return stats
+            tau = servo_time_constant(lookahead, gain)
+            behind = path_behind(stats.q_sent, q)
+            slowest, now = max(factor, MIN_SCALING), t0
+            while not arrived(q, qd, target):
+                if stop():
+                    self._ramp_started()
+                    self.stop()
+                    stats.stopped_early = True
+                    self.note(f"arrival: stopped (stop requested) {np.abs(target - q).max():.3f} rad short, "
+                              f"after {now - t0:.2f} s of waiting")
+                    return stats
+                slowest = min(slowest, max(factor, MIN_SCALING))
+                bound = arrival_bound(behind, stats.lag_rad, tau, slowest)
+                if now - t0 > bound:
+                    gap = np.abs(target - q)
+                    j = int(gap.argmax())
+                    self.stop()
+                    raise RobotFault(f"{self.name}: the arm did not arrive within {bound:.2f} s (the bound at speed "
+                                     f"factor {slowest:.2f}): {gap[j]:.3f} rad short on {JOINT_NAMES[j]}, moving "
+                                     f"{np.abs(qd).max():.3f} rad/s, speed factor now {factor:.2f} (the pendant's "
+                                     "speed slider × the controller's scaling); braked to rest; check the arm and the "
+                                     "slider, then robot.recover() and move_to again")
+                self._idle(DT)
+                q, qd, now, factor = self.arm_now()
+            stats.arrival_s = float(now - t0)
+            if stats.arrival_s > 10 * DT:
+                self.note(f"arrival: the arm arrived {stats.arrival_s:.2f} s after the last command "
+                          f"({stats.lag_rad:.3f} rad behind it then)")
+            return stats
+        except RobotFault as e:
+            self._forget_motion()
+            if e.stats is None:
+                e.stats = stats
+            raise
+
     def move_to(self, q_target, qd_target=None, qdd_target=None, lookahead: float = 0.1,
                 gain: float = 600) -> StreamStats:
         """Go to ``q_target`` (6,) rad through the safety layer's jerk-limited transition.
 
-        With ``qd_target`` / ``qdd_target`` (rad/s, rad/s²) the arm arrives moving, ready for
+        Returns when the measured arm has arrived (:meth:`arrive`: within :data:`ARRIVE_TOLERANCE`,
+        at rest), however much the controller's speed scaling or the pendant's slider slows it,
+        within a bound from the transition and the scaling; :meth:`request_stop` ends the wait at
+        once. With ``qd_target`` / ``qdd_target`` (rad/s, rad/s²) the arm arrives moving, ready for
         a stream whose first sample is ``q_target``: the transition's last sample is left
-        for that stream to send. :meth:`move_to_start` works them out for a trajectory.
+        for that stream to send, and it returns when the rest is sent (a moving arm cannot wait;
+        an arrival speed below :data:`REST_SPEED` counts as rest and waits).
+        :meth:`move_to_start` works them out for a trajectory.
         """
         from ..arm.controller import check_servo
         from ..safety import transition
@@ -574,7 +669,7 @@ class Robot:
         moving = qd_target is not None and np.abs(qd_target).max() > 1e-9
         s = self.state()
         q_from = self._start_q()
-        if not moving and np.abs(q_target - q_from).max() < 1e-6 and np.abs(s.qd).max() < 1e-6:
+        if not moving and np.abs(q_target - q_from).max() < 1e-6 and arrived(s.q, s.qd, q_target):
             return StreamStats()
         qd_from, qdd_from = self._command_rates()
         t, q = transition(q_from, q_target, qd_from=qd_from, qdd_from=qdd_from, profile=self.profile,
@@ -583,8 +678,10 @@ class Robot:
         q = q[1:-1] if moving else q[1:]
         self.note(f"move_to: {t[-1]:.2f} s transition" + (" (arriving moving)" if moving else ""))
         if not len(q):
-            return StreamStats()
-        return self.stream(t[:len(q)], q, lookahead, gain, from_start=False)
+            if moving:
+                return StreamStats()
+            t, q = np.zeros(1), np.array(q_from, dtype=float).reshape(1, 6)   # already commanded there: the
+        return self.stream(t[:len(q)], q, lookahead, gain, from_start=False)   # one sample waits for the arm
 
     def move_to_start(self, t, q, **options) -> StreamStats:
         """:meth:`move_to` the first sample of ``(t, q)`` with its velocity and acceleration."""
@@ -605,6 +702,46 @@ class Robot:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def arrived(q, qd, target, tolerance: float = ARRIVE_TOLERANCE) -> bool:
+    """The measured arm (q (6,) rad, qd (6,) rad/s) is at ``target`` (6,) within ``tolerance`` per
+    joint and at rest (below :data:`REST_SPEED`)."""
+    return bool(np.abs(np.asarray(target) - np.asarray(q)).max() <= tolerance and np.abs(qd).max() <= REST_SPEED)
+
+
+def path_behind(q_sent, q, block: int = 65536) -> float:
+    """Seconds of the commanded path (q_sent (N, 6) rad, 500 Hz) still ahead of the measured arm ``q``:
+    from the sent sample nearest it to the last. A path that passes the same pose twice (within
+    :data:`ARRIVE_TOLERANCE` of the nearest) counts from the later pass. In blocks: bounded memory
+    over an hour's stream."""
+    if q_sent is None or not len(q_sent):
+        return 0.0
+    q = np.asarray(q, dtype=float)
+    n = len(q_sent)
+
+    def gaps(end):
+        return np.abs(np.asarray(q_sent[max(0, end - block):end], dtype=float) - q).max(axis=1)
+
+    nearest = min(float(gaps(end).min()) for end in range(n, 0, -block))
+    for end in range(n, 0, -block):
+        near = np.flatnonzero(gaps(end) <= nearest + ARRIVE_TOLERANCE)
+        if near.size:
+            return (n - 1 - (max(0, end - block) + int(near[-1]))) * DT
+    return 0.0
+
+
+def arrival_bound(behind_s: float, lag_rad: float, tau: float, factor: float) -> float:
+    """How long (s, controller time) :meth:`Robot.arrive` waits at most for a lagging arm.
+
+    Scaled by ``factor`` (the controller's speed scaling × the slider), the arm covers what is left of
+    the commanded path (``behind_s`` of it at full speed) in ``behind_s / factor``, then closes the
+    servo's error (``lag_rad`` at most) with the servo's time constant stretched the same way,
+    ``tau / factor``, down to :data:`ARRIVE_TOLERANCE`: ``(tau / factor)·(1 + ln(lag / tolerance))``.
+    The bound is twice that (a real controller's filter is not this first-order model, and its
+    scaling varies along the way: ``factor`` is the lowest seen) plus one state-check period (10 dt)."""
+    settle = (tau / factor) * (1.0 + math.log(max(lag_rad / ARRIVE_TOLERANCE, 1.0)))
+    return 2.0 * (behind_s / factor + settle) + 10 * DT
 
 
 def start_rates(q, dt: float = DT) -> tuple[np.ndarray, np.ndarray]:

@@ -232,14 +232,17 @@ class DriverRobot(Robot):
         self.note(f"driver process {self._proc.pid} died ({how})")
         return e
 
-    def _wait_reply(self, timeout=None, progress=None, samples=None):
+    def _wait_reply(self, timeout=None, progress=None, samples=None, idle=None):
         """The driver's next final reply; ``progress(k, need)`` for stream progress on the way,
-        ``samples(stamps, q)`` for a recording's."""
+        ``samples(stamps, q)`` for a recording's; ``idle()`` every :data:`WATCH_S` without a message
+        (a stream's end waiting for a lagging arm sends none)."""
         end = None if timeout is None else time.monotonic() + timeout
         while True:
             t0 = time.perf_counter()
             ready = wait([self._conn], WATCH_S)       # a dead driver's end closes: readable at once
             if not ready:
+                if idle is not None:
+                    idle()
                 if self._proc.poll() is not None:
                     raise self._crashed(t0)
                 if end is not None and time.monotonic() > end:
@@ -387,8 +390,12 @@ class DriverRobot(Robot):
                 outbox.put(q[sent:upto])
                 sent = upto
 
+        def idle():        # the stream's end waits for the arm (Robot.arrive): the caller's stop still counts
+            if stop is not None and not self.stop_flag.is_set() and stop_requested(stop):
+                self.request_stop()
+
         try:
-            out = self._await(progress=progress)
+            out = self._await(progress=progress, idle=idle)
         except RobotFault as e:
             if e.stats is not None:
                 progress(e.stats.samples_sent, more=False)

@@ -333,6 +333,10 @@ class SimRobot(Robot):
     def _start_q(self):
         return self.cmd
 
+    def _idle(self, seconds: float):
+        """The controller runs on with the last target held (paced to the wall when real-time)."""
+        self._hold(max(seconds, DT))
+
     def _command_rates(self):
         h = self.cmd_hist
         return (h[-1] - h[-2]) / DT, (h[-1] - 2 * h[-2] + h[-3]) / DT ** 2

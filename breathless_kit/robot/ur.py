@@ -43,7 +43,7 @@ import time
 
 import numpy as np
 
-from ..arm.controller import RATE, WATCHDOG_HZ
+from ..arm.controller import PROTECTIVE_DECELERATION, RATE, WATCHDOG_HZ
 from .base import (DT, ConnectionLost, EmergencyStop, ProgramStopped, ProtectiveStop, Robot, RobotFault, RobotState,
                    RobotTimeout, StreamStats, TapEvent, check_force_section, period_stats, stop_requested)
 from .probe import probe
@@ -65,6 +65,8 @@ PROBE_TIMEOUT_S = 2.0
 POLL_S = 0.0004
 """A teach, force-mode or tap section waits at most this long (s) for samples between two looks at
 the stop request."""
+SERVO_STOP_DECELERATION = 4.0
+"""rad/s²: servoStop's deceleration for an arm already at (or near) rest."""
 FEED_S = 0.005
 """The feeder kicks the watchdog when no command went out for this long (s): 20 feeds per 100 ms period."""
 
@@ -173,6 +175,7 @@ class URRobot(URRecovery, Robot):
         self.tap_trace = (np.zeros(0), np.zeros((0, 3)))
         self._offset = None
         self.section_stopped = False      # the last force section ended early (request_stop)
+        self._idled = 0                   # polls of the arrival wait (Robot.arrive), for publishing the state
         self._open()
 
     # -- connection ---------------------------------------------------------------------
@@ -347,6 +350,22 @@ class URRobot(URRecovery, Robot):
         self._check()
         return self._hist[-1].copy() if self._hist is not None else np.array(self.r.getTargetQ())
 
+    def arm_now(self):
+        """The measured arm and the speed factor: RTDE ``speed_scaling`` (the controller's own limiter)
+        × ``target_speed_fraction`` (the pendant's slider), as the controller reports them."""
+        self._check()
+        r = self.r
+        return (np.array(r.getActualQ()), np.array(r.getActualQd()), float(r.getTimestamp()),
+                float(r.getSpeedScaling()) * float(r.getTargetSpeedFraction()))
+
+    def _idle(self, seconds: float):
+        """The last command held (the control script keeps servoing it; the feeder feeds the watchdog);
+        in a driver process the state is published every :data:`CHECK_EVERY` periods meanwhile."""
+        time.sleep(seconds)
+        self._idled += 1
+        if self.on_advance is not None and self._idled % CHECK_EVERY == 0:
+            self.on_advance()
+
     # -- streaming ----------------------------------------------------------------------
     def _stream(self, t, q, lookahead, gain, stop, on_sample) -> StreamStats:
         """servoJ every 2 ms. The governor checks each block of :data:`GOVERN_EVERY` samples
@@ -486,9 +505,22 @@ class URRobot(URRecovery, Robot):
             if np.abs(qd).max() > 1e-9 or np.abs(qdd).max() > 1e-9:
                 _, ramp = stop_ramp(h[-1], qd, qdd, self.profile)
                 self._send_ramp(np.asarray(ramp, dtype=float)[1:])
-        self._call("servoStop", self.c.servoStop, 4.0)
+        rate = self._brake_rate()
+        self._call("servoStop", self.c.servoStop, rate)
         self._forget_motion()
-        self.note("stopped (servoStop)")
+        self.note("stopped (servoStop)" if rate == SERVO_STOP_DECELERATION else
+                  f"stopped (servoStop at {rate:.1f} rad/s²: the arm was still moving, behind its commands)")
+
+    def _brake_rate(self) -> float:
+        """servoStop's deceleration (rad/s²): :data:`SERVO_STOP_DECELERATION` for an arm that is (nearly)
+        at rest, as after the stop ramp; an arm still moving (lagging its commands: the controller's
+        scaling, the pendant's slider) brakes within half the watchdog's period, since servoStop blocks
+        the control interface until the arm is at rest and nothing feeds the watchdog meanwhile — at
+        most :data:`~breathless_kit.arm.controller.PROTECTIVE_DECELERATION`, the arm's own hardest."""
+        speed = float(np.abs(self.r.getActualQd()).max())
+        if not self.watchdog:
+            return SERVO_STOP_DECELERATION
+        return float(min(max(SERVO_STOP_DECELERATION, speed * 2 * self.watchdog), PROTECTIVE_DECELERATION))
 
     # -- compliant sections -------------------------------------------------------------
     def _record(self, seconds: float, each=None, until=None, what="recording", on_samples=None, trace=None):
