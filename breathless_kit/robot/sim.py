@@ -333,6 +333,11 @@ class SimRobot(Robot):
     def _start_q(self):
         return self.cmd
 
+    def arm_now(self):
+        """The simulated arm (no force reading: the sensor's noise stream stays as it was)."""
+        self._check_link()
+        return self.q.copy(), self.qd.copy(), float(self.time), 1.0
+
     def _idle(self, seconds: float):
         """The controller runs on with the last target held (paced to the wall when real-time)."""
         self._hold(max(seconds, DT))
