@@ -10,6 +10,7 @@ import pytest
 from breathless_kit.arm import ur5e
 from breathless_kit.arm.safety_config import load_safety_config
 from breathless_kit.robot import ProtectiveStop, connect
+from breathless_kit.robot.base import REST_SPEED
 from breathless_kit.robot.emulator.process import start_emulator
 from breathless_kit.safety.controller_limits import check_controller_limits
 
@@ -350,9 +351,10 @@ def test_crossing_a_trigger_plane_faster_than_the_reduced_set_allows_protective_
             robot.play(*slow)
             assert emu.status()["limit_set"] == "reduced" and not emu.events("fault", "protective_stop")
             assert _status(receive, dashboard) == (2, 2, "Safetystatus: REDUCED")      # as the controller shows it
-            robot.move_to_start(*fast)                       # back to HOME, out of reduced mode (20 mm on)
-            status = _settled(emu)                           # the reduced set's scaling made the arm lag the stream
+            robot.move_to_start(*fast)                       # back to HOME, out of reduced mode (20 mm on):
+            status = emu.status()                            # it returns once the lagging arm is there, at rest
             assert status["limit_set"] == "normal" and status["q"][0] == pytest.approx(ur5e.HOME[0], abs=1e-3)
+            assert max(map(abs, status["qd"])) <= REST_SPEED
             _normal(receive, dashboard)
             with pytest.raises(ProtectiveStop):
                 robot.play(*fast)

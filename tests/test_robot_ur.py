@@ -169,8 +169,7 @@ def test_teach_clean_replay(emu, robot, tmp_path):
     played = [e for e in after if e["args"]["gain"] == pytest.approx(400)]
     assert len(played) == tc.size                   # the recording went out at the replay gain
     np.testing.assert_allclose([e["args"]["q"] for e in played], qc, atol=1e-9)   # the cleaned take, as is
-    time.sleep(0.3)
-    np.testing.assert_allclose(robot.state().q, qc[-1], atol=2e-3)
+    np.testing.assert_allclose(robot.state().q, qc[-1], atol=2e-3)   # play returned once the arm was there
 
 
 def test_the_recording_connection_keeps_every_sample_while_its_reader_is_away(emu):
