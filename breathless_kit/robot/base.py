@@ -11,7 +11,8 @@ controller joint order, sampled at the robot's period ``robot.dt`` (0.002 s).
 Operations (all blocking; each raises a :class:`RobotFault` subclass on a fault)::
 
     robot.state()                       -> RobotState (q, qd, tcp_force, modes, timestamp)
-    robot.move_to(q)                    -> StreamStats   safe jerk-limited transition
+    robot.move_to(q)                    -> StreamStats   safe jerk-limited transition; returns when the
+                                                         measured arm is there, at rest (:meth:`Robot.arrive`)
     robot.move_to_start(t, q)           -> StreamStats   ... arriving with the stream's velocity
     robot.play(t, q, lookahead=0.2, gain=1000, stop=None, on_sample=None) -> StreamStats
     robot.stop()                        decelerate to rest
@@ -22,6 +23,13 @@ Operations (all blocking; each raises a :class:`RobotFault` subclass on a fault)
     robot.recover()                     -> list[str]     the steps taken (also logged)
     robot.resume(t, q, index)           safe transition to q[index], then play the rest
     robot.close()
+
+A lagging arm: the controller slows the arm by itself (its stopping-time/-distance scaling, the
+slow-down before planes and ranges, the pendant's speed slider: RTDE ``speed_scaling`` ×
+``target_speed_fraction``), so a servoJ stream falls behind its timeline. Every stream whose
+commands end at rest (``move_to``, ``play``) waits, where it ran, until the measured arm has arrived
+(:meth:`Robot.arrive`), bounded by :func:`arrival_bound`; a stream ending moving cannot wait (the
+next one continues its commands).
 
 ``play`` streams through the safety governor (:class:`breathless_kit.safety.Governor`):
 a command that would break the profile raises ``GovernorFault``; the robot first sends
