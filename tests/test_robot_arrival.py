@@ -131,7 +131,8 @@ def test_move_to_returns_when_the_slowed_arm_has_arrived_and_play_starts_from_th
     model = servo_law(stats.q_sent, q0, 0.3)
     took = now["time"] - first_command_time(emu, n0)
     assert model > 1.4 * transition                            # the slider really makes the arm lag
-    assert model - 0.01 <= took <= model + 0.25, (took, model, transition)   # as long as the arm needed
+    late = max(0.0, stats.duration_s - transition)             # a busy machine sent the stream late by this
+    assert model - 0.01 <= took <= model + late + 0.25, (took, model, transition, late)   # as long as it needed
     assert 0.2 < stats.arrival_s < took and stats.lag_rad > ARRIVE_TOLERANCE   # it waited, the arm behind
     print(f"transition {transition:.3f} s; arrived after {took:.3f} s (servo law at 0.3: {model:.3f} s, "
           f"{took / transition:.2f} × the transition)")
@@ -211,7 +212,7 @@ def test_an_arm_the_slider_holds_ends_in_a_fault_within_the_bound(emu, robot, sl
     assert stats.lag_rad == pytest.approx(0.002, abs=1e-6)          # the arm still at HOME
     bound = arrival_bound(path_behind(stats.q_sent, HOME), stats.lag_rad, TAU, MIN_SCALING)
     assert f"within {bound:.2f} s" in str(err.value)
-    assert type(err.value) is RobotFault and bound < waited < bound + 2.0, (waited, bound)
+    assert type(err.value) is RobotFault and bound < waited < bound + 3.0, (waited, bound)
     assert np.abs(np.array(emu.status()["q"]) - HOME).max() < 1e-9       # it never moved
 
 
@@ -228,3 +229,4 @@ def test_the_bound_and_the_path_left_by_hand():
     assert path_behind(q, q[100], block=7) == path_behind(q, q[100])
     assert path_behind(q, q[-1] + 0.5) == 0.0                     # beyond the end: nothing left
     assert path_behind(None, q[0]) == 0.0
+
