@@ -69,7 +69,7 @@ from .base import DT, FAULT_KINDS, DriverCrash, Robot, RobotFault, RobotState, S
 
 __all__ = ["DriverRobot", "Msg", "REQUESTS", "WATCHDOG_HZ", "driver_main"]
 
-REQUESTS = frozenset({"stop", "force_hold", "tug_of_war", "watch_tap", "recover", "motion_state",
+REQUESTS = frozenset({"stop", "force_hold", "tug_of_war", "watch_tap", "recover", "motion_state", "arm_now",
                       "push", "bump", "guide", "inject", "release_emergency_stop"})
 """The backend methods a parent may ask the driver for (``Msg("call", (name, args, kwargs))``)."""
 START_DELAY_ENV = "BREATHLESS_DRIVER_START_DELAY_S"
@@ -460,6 +460,10 @@ class DriverRobot(Robot):
 
     def motion_state(self):
         return self._call("motion_state")
+
+    def arm_now(self):
+        """The backend's measured arm and speed factor (the driver reads them from the controller)."""
+        return self._call("arm_now")
 
     def _start_q(self):
         return self.motion_state()[0]
