@@ -230,3 +230,47 @@ def test_the_bound_and_the_path_left_by_hand():
     assert path_behind(q, q[-1] + 0.5) == 0.0                     # beyond the end: nothing left
     assert path_behind(None, q[0]) == 0.0
 
+
+
+# ----- the same on the simulated robot: its slider runs the same servo law -------------------------
+def test_the_simulated_arm_lags_and_is_waited_for_the_same_way():
+    """connect("sim", speed_slider=0.3): the same transition lags the same way; move_to returns when the
+    simulated arm is there, at rest, after the periods the servo law (worked out here) needs."""
+    robot = connect("sim", speed_slider=0.3)
+    before = robot.state()
+    target = HOME + np.array([0.6, 0.0, -0.5, 0.0, 0.0, 0.0])
+    stats = robot.move_to(target)
+    now = robot.state()
+    assert np.abs(now.q - target).max() <= ARRIVE_TOLERANCE and np.abs(now.qd).max() <= REST_SPEED
+    model = servo_law(stats.q_sent, before.q, 0.3)
+    assert now.timestamp - before.timestamp == pytest.approx(model, abs=2 * DT)
+    assert model > 1.4 * stats.samples_sent * DT and stats.arrival_s > 0.2
+    robot.set_speed_slider(1.0)
+    back = robot.move_to(HOME)
+    assert back.arrival_s < 10 * DT                        # at full speed the arm keeps up: no wait
+
+
+def test_hold_while_the_simulated_arm_is_waited_for_brakes_it_there():
+    """The real-time sim in its driver process, slider 0.2: HOLD during move_to's wait brakes the arm
+    where it is (servoStop's way), at rest, short of the target."""
+    from breathless_kit.safety import transition
+
+    robot = connect("sim", realtime=True, speed_slider=0.2)
+    try:
+        target = HOME + np.array([1.5, 0.0, 0.0, 0.0, 0.0, 0.0])
+        t_plan, _ = transition(HOME, target, profile="stage")
+        start = robot.state().timestamp
+        box = {}
+        mover = moving_to(robot, target, box)
+        assert wait_until(lambda: robot.state().timestamp > start + t_plan[-1] + 0.2, timeout=20, step=0.005)
+        assert mover.is_alive(), "move_to returned before the arm could have arrived"
+        before = robot.state()
+        assert np.abs(before.qd).max() > 0.05 and abs(target[0] - before.q[0]) > 0.2
+        robot.request_stop()
+        mover.join(5.0)
+        assert not mover.is_alive() and box["stats"].stopped_early
+        after = robot.state()
+        assert np.abs(after.qd).max() == 0.0 and abs(target[0] - after.q[0]) > 0.1
+        assert robot.hold_latency_s is not None and robot.hold_latency_s < 0.1
+    finally:
+        robot.close()

@@ -106,6 +106,8 @@ ARRIVE_TOLERANCE = 1e-3
 REST_SPEED = 0.01
 """Joint speed (rad/s) below which commands have come to rest (a stream ending slower waits for the
 arm) and the measured arm is at rest."""
+SERVO_STOP_DECELERATION = 4.0
+"""rad/s²: servoStop's deceleration for an arm already at (or near) rest (after the stop ramp)."""
 MIN_SCALING = 0.05
 """The speed factor the arrival bound assumes at the least: with the pendant's slider (or the
 controller's own scaling) below 5 % the arm is as good as held, and the wait ends in a fault within
@@ -710,6 +712,20 @@ class Robot:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def servo_stop_rate(speed: float, watchdog_hz: float) -> float:
+    """servoStop's deceleration (rad/s²) for an arm whose fastest joint moves at ``speed`` rad/s:
+    :data:`SERVO_STOP_DECELERATION` near rest (after the stop ramp); an arm still moving (lagging its
+    commands: the controller's scaling, the pendant's slider) brakes within half the watchdog's
+    period — servoStop blocks the control interface until the arm is at rest and nothing feeds the
+    watchdog meanwhile — at most :data:`~breathless_kit.arm.controller.PROTECTIVE_DECELERATION`, the
+    arm's own hardest. ``watchdog_hz`` 0: no watchdog, the gentle rate."""
+    from ..arm.controller import PROTECTIVE_DECELERATION
+
+    if not watchdog_hz:
+        return SERVO_STOP_DECELERATION
+    return float(min(max(SERVO_STOP_DECELERATION, float(speed) * 2 * watchdog_hz), PROTECTIVE_DECELERATION))
 
 
 def arrived(q, qd, target, tolerance: float = ARRIVE_TOLERANCE) -> bool:

@@ -3,7 +3,7 @@
 Rehearsal and the real arm differ by the ``robot`` string only. Options go to the
 backend: :class:`~breathless_kit.robot.sim.SimRobot` (``q0``, ``realtime``, ``seed``,
 ``force_noise``, and the rehearsal's scripting: ``dancer``, ``faults``, ``t0``,
-``arm_file``) or :class:`~breathless_kit.robot.ur.URRobot` (``probe_timeout``,
+``arm_file``, ``speed_slider``) or :class:`~breathless_kit.robot.ur.URRobot` (``probe_timeout``,
 ``stale_timeout``, ``upper_range_registers``, ``rt_priority``). ``process`` chooses
 whether the backend runs in a supervised driver process (:mod:`.driver`).
 

@@ -70,7 +70,7 @@ from .base import DT, FAULT_KINDS, DriverCrash, Robot, RobotFault, RobotState, S
 __all__ = ["DriverRobot", "Msg", "REQUESTS", "WATCHDOG_HZ", "driver_main"]
 
 REQUESTS = frozenset({"stop", "force_hold", "tug_of_war", "watch_tap", "recover", "motion_state", "arm_now",
-                      "push", "bump", "guide", "inject", "release_emergency_stop"})
+                      "push", "bump", "guide", "inject", "release_emergency_stop", "set_speed_slider"})
 """The backend methods a parent may ask the driver for (``Msg("call", (name, args, kwargs))``)."""
 START_DELAY_ENV = "BREATHLESS_DRIVER_START_DELAY_S"
 AHEAD_S = 4.0
@@ -486,6 +486,9 @@ class DriverRobot(Robot):
 
     def release_emergency_stop(self):
         return self._call("release_emergency_stop")
+
+    def set_speed_slider(self, fraction: float):
+        return self._call("set_speed_slider", fraction)
 
     # -- supervision ------------------------------------------------------------------------------
     def recover(self) -> list[str]:

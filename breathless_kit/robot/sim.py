@@ -22,12 +22,15 @@ The model, per 2 ms controller step:
   nothing else is scripted for that section); :class:`ScriptedDancer` does exactly what a
   script says (a :func:`hand_guiding` gesture, bumps and a push at given times), the
   posing dancer (:mod:`.posing_dancer`) poses and taps;
+- **the pendant's speed slider** — ``speed_slider=F`` (or :meth:`~SimRobot.set_speed_slider`), 0–1:
+  below 1 the servo law runs slowed as the emulator's does (:func:`servo_slowed`), the arm lags a
+  stream and the kit waits for it (:meth:`~breathless_kit.robot.base.Robot.arrive`), as on the arm;
 - **the arm outlives the process** — with ``arm_file=PATH`` the actual pose and the
   controller clock are kept in a small memory-mapped file after every controller block
   (:func:`read_arm` reads it), so a restarted process finds the arm where it was.
 
 Everything rehearsal-only is an option of ``connect("sim", dancer=..., faults=[(t, kind), …],
-realtime=..., t0=..., arm_file=...)``: callers differ between rehearsal and stage by the robot
+realtime=..., t0=..., arm_file=..., speed_slider=...)``: callers differ between rehearsal and stage by the robot
 string alone.
 
 ``realtime=False`` (default) runs as fast as numpy allows, in vectorised blocks through
@@ -44,6 +47,7 @@ from ..arm import ur5e
 from ..core.errors import UserError
 from .base import (
     DT,
+    REST_SPEED,
     ROBOT_MODE_RUNNING,
     SAFETY_MODE_EMERGENCY_STOP,
     SAFETY_MODE_NORMAL,
@@ -57,6 +61,7 @@ from .base import (
     StreamStats,
     TapEvent,
     check_force_section,
+    servo_stop_rate,
     stop_requested,
     wall_sleep_until,
 )
@@ -94,6 +99,26 @@ def servo_filter(q_cmd: np.ndarray, q0: np.ndarray, cmd0: np.ndarray, tau: float
     return q_cmd - decay[:, None] * (np.asarray(cmd0, dtype=float) - np.asarray(q0, dtype=float))[None, :]
 
 
+def servo_slowed(q_cmd: np.ndarray, q0: np.ndarray, cmd0: np.ndarray, tau: float, factor: float,
+                 dt: float = DT) -> np.ndarray:
+    """The servoJ law with the pendant's speed slider at ``factor`` < 1, as the controller emulator runs
+    it: per step ``q̇[k] = factor · clip((u[k] − u[k−1]) / dt + (u[k−1] − q[k−1]) / τ, ±π)``. The arm
+    falls behind its commands (the pull makes up part of the slowing) and catches up when they stop.
+    The clip leaves no closed form: a loop (only a rehearsal with the slider down runs it).
+
+    Same arguments as :func:`servo_filter`; returns q : (N, 6) rad."""
+    q_cmd = np.asarray(q_cmd, dtype=float)
+    out = np.empty_like(q_cmd)
+    q, u_prev = np.array(q0, dtype=float), np.array(cmd0, dtype=float)
+    vmax = np.asarray(ur5e.VELOCITY_LIMIT)
+    for k in range(len(q_cmd)):
+        u = q_cmd[k]
+        q = q + dt * factor * np.clip((u - u_prev) / dt + (u_prev - q) / tau, -vmax, vmax)
+        out[k] = q
+        u_prev = u
+    return out
+
+
 def hand_guiding(seconds: float = 8.0, seed: int = 0, amplitude: float = 0.35) -> tuple[np.ndarray, np.ndarray]:
     """A scripted gesture for teach mode: (t (N,), dq (N, 6)) rad offsets from the start pose.
 
@@ -121,8 +146,10 @@ class SimRobot(Robot):
     name = "sim"
 
     def __init__(self, profile="stage", q0=None, realtime: bool = False, seed: int = 0, force_noise: float = 0.5,
-                 dancer=None, faults=(), t0: float = 0.0, arm_file=None):
+                 dancer=None, faults=(), t0: float = 0.0, arm_file=None, speed_slider: float = 1.0):
         super().__init__(profile)
+        self.speed_slider = 1.0
+        self.set_speed_slider(speed_slider)
         self.realtime = bool(realtime)
         self.rng = np.random.default_rng(seed)
         self.force_noise = float(force_noise)
@@ -187,6 +214,17 @@ class SimRobot(Robot):
         else:
             self.faults.append((at, kind, fault_id))
             self.faults.sort(key=lambda f: f[0])
+
+    def set_speed_slider(self, fraction: float):
+        """The pendant's speed slider (RTDE ``target_speed_fraction``), 0–1: below 1 the arm follows its
+        servo commands that much slower (:func:`servo_slowed`) and lags a stream, as on the arm."""
+        try:
+            f = float(fraction)
+        except (TypeError, ValueError):
+            f = float("nan")
+        if not (math.isfinite(f) and 0.0 <= f <= 1.0):
+            raise UserError(f"speed_slider: give a fraction from 0 to 1 (the pendant's speed slider), got {fraction!r}")
+        self.speed_slider = f
 
     def push(self, at: float, peak: float = 40.0, rise: float = 0.01, hold: float = 0.4, direction=(1, 0, 0)):
         """A firm push starting at controller time ``at`` (s)."""
@@ -265,7 +303,12 @@ class SimRobot(Robot):
         if self.faults and self.faults[0][0] <= times[-1]:
             cut = int(np.searchsorted(times, self.faults[0][0]))
             fault = self.faults[0][1]
-        q = servo_filter(targets[:cut], self.q, self.cmd, self.tau) if track else targets[:cut]
+        if not track:
+            q = targets[:cut]
+        elif self.speed_slider < 1.0:
+            q = servo_slowed(targets[:cut], self.q, self.cmd, self.tau, self.speed_slider)
+        else:
+            q = servo_filter(targets[:cut], self.q, self.cmd, self.tau)
         if cut:
             prev = np.vstack([self.q, q[:-1]])
             bad = (np.abs(q) > ur5e.POSITION_LIMIT).any(axis=1) | (np.abs(q - prev) / DT > ur5e.VELOCITY_LIMIT * 1.02).any(axis=1)
@@ -336,7 +379,7 @@ class SimRobot(Robot):
     def arm_now(self):
         """The simulated arm (no force reading: the sensor's noise stream stays as it was)."""
         self._check_link()
-        return self.q.copy(), self.qd.copy(), float(self.time), 1.0
+        return self.q.copy(), self.qd.copy(), float(self.time), self.speed_slider
 
     def _idle(self, seconds: float):
         """The controller runs on with the last target held (paced to the wall when real-time)."""
@@ -422,10 +465,29 @@ class SimRobot(Robot):
             _, ramp = stop_ramp(h[-1], qd, qdd, self.profile)
             self._ramp_started()
             self._advance(np.asarray(ramp, dtype=float)[1:])
-        self._hold(min(1.0, 6 * self.tau))
+        if self.speed_slider < 1.0 and np.abs(self.qd).max() > REST_SPEED:
+            self._brake()            # the slowed arm still moving behind its commands: servoStop brakes it
+        else:
+            self._hold(min(1.0, 6 * self.tau))
         self.cmd_hist = np.tile(self.cmd, (3, 1))
         self._forget_motion(history=False)
         self.note("stopped")
+
+    def _brake(self):
+        """servoStop on an arm still moving: it decelerates where it is (every joint in proportion, at
+        :func:`~.base.servo_stop_rate`, as the UR backend asks) and holds there."""
+        from ..arm.controller import WATCHDOG_HZ
+        from .emulator.motion import decelerate
+
+        rate = servo_stop_rate(float(np.abs(self.qd).max()), WATCHDOG_HZ)
+        q, qd, path = self.q.copy(), self.qd.copy(), []
+        while np.any(qd):
+            qd = decelerate(qd, rate, DT)
+            q = q + qd * DT
+            path.append(q)
+        if path:
+            self._advance(np.array(path), track=False)
+        self._settle()
 
     def teach(self, seconds: float, on_samples=None):
         """Teach mode for ``seconds``: the arm follows the scripted hand; returns (t, q) at 500 Hz.

@@ -43,9 +43,10 @@ import time
 
 import numpy as np
 
-from ..arm.controller import PROTECTIVE_DECELERATION, RATE, WATCHDOG_HZ
-from .base import (DT, ConnectionLost, EmergencyStop, ProgramStopped, ProtectiveStop, Robot, RobotFault, RobotState,
-                   RobotTimeout, StreamStats, TapEvent, check_force_section, period_stats, stop_requested)
+from ..arm.controller import RATE, WATCHDOG_HZ
+from .base import (DT, SERVO_STOP_DECELERATION, ConnectionLost, EmergencyStop, ProgramStopped, ProtectiveStop,
+                   Robot, RobotFault, RobotState, RobotTimeout, StreamStats, TapEvent, check_force_section,
+                   period_stats, servo_stop_rate, stop_requested)
 from .probe import probe
 from .realtime import streaming
 from .recovery import _RETIRED, URRecovery, _rtde
@@ -65,8 +66,6 @@ PROBE_TIMEOUT_S = 2.0
 POLL_S = 0.0004
 """A teach, force-mode or tap section waits at most this long (s) for samples between two looks at
 the stop request."""
-SERVO_STOP_DECELERATION = 4.0
-"""rad/s²: servoStop's deceleration for an arm already at (or near) rest."""
 FEED_S = 0.005
 """The feeder kicks the watchdog when no command went out for this long (s): 20 feeds per 100 ms period."""
 
@@ -512,15 +511,8 @@ class URRobot(URRecovery, Robot):
                   f"stopped (servoStop at {rate:.1f} rad/s²: the arm was still moving, behind its commands)")
 
     def _brake_rate(self) -> float:
-        """servoStop's deceleration (rad/s²): :data:`SERVO_STOP_DECELERATION` for an arm that is (nearly)
-        at rest, as after the stop ramp; an arm still moving (lagging its commands: the controller's
-        scaling, the pendant's slider) brakes within half the watchdog's period, since servoStop blocks
-        the control interface until the arm is at rest and nothing feeds the watchdog meanwhile — at
-        most :data:`~breathless_kit.arm.controller.PROTECTIVE_DECELERATION`, the arm's own hardest."""
-        speed = float(np.abs(self.r.getActualQd()).max())
-        if not self.watchdog:
-            return SERVO_STOP_DECELERATION
-        return float(min(max(SERVO_STOP_DECELERATION, speed * 2 * self.watchdog), PROTECTIVE_DECELERATION))
+        """servoStop's deceleration for the arm as measured now (:func:`~.base.servo_stop_rate`)."""
+        return servo_stop_rate(float(np.abs(self.r.getActualQd()).max()), self.watchdog)
 
     # -- compliant sections -------------------------------------------------------------
     def _record(self, seconds: float, each=None, until=None, what="recording", on_samples=None, trace=None):
