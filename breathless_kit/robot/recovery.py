@@ -25,6 +25,7 @@ from __future__ import annotations
 import time
 
 from .base import (
+    SERVO_STOP_DECELERATION,
     ConnectionLost,
     EmergencyStop,
     NotAnswering,
@@ -168,7 +169,7 @@ def recover_ur(robot, timeout: float = 6.0) -> list[str]:
                                "check the pendant (remote control, program state), then recover() again")
         time.sleep(0.01)
     step("control script running")
-    if not robot._write(robot.c.servoStop, 4.0):  # leave servo mode: the next stream starts from the arm, not an old target
+    if not robot._write(robot.c.servoStop, SERVO_STOP_DECELERATION):  # leave servo mode: the next stream starts from the arm, not an old target
         robot._diagnose("servoStop")
     step("servoStop")
     robot._forget_motion()
