@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from breathless_kit.arm import ur5e
+from breathless_kit.core.errors import UserError
 from breathless_kit.robot import ProtectiveStop, RobotFault, connect
 from breathless_kit.robot.base import ARRIVE_TOLERANCE, DT, MIN_SCALING, REST_SPEED, arrival_bound, path_behind
 from breathless_kit.robot.emulator.motion import servo_time_constant
@@ -248,6 +249,9 @@ def test_the_simulated_arm_lags_and_is_waited_for_the_same_way():
     robot.set_speed_slider(1.0)
     back = robot.move_to(HOME)
     assert back.arrival_s < 10 * DT                        # at full speed the arm keeps up: no wait
+    for bad in (1.5, -0.1, float("nan"), "fast"):
+        with pytest.raises(UserError, match="speed_slider: give a fraction from 0 to 1"):
+            robot.set_speed_slider(bad)
 
 
 def test_hold_while_the_simulated_arm_is_waited_for_brakes_it_there():
