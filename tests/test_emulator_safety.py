@@ -10,7 +10,7 @@ import pytest
 from breathless_kit.arm import ur5e
 from breathless_kit.arm.safety_config import load_safety_config
 from breathless_kit.robot import ProtectiveStop, connect
-from breathless_kit.robot.base import REST_SPEED
+from breathless_kit.robot.base import ARRIVE_TOLERANCE, REST_SPEED
 from breathless_kit.robot.emulator.process import start_emulator
 from breathless_kit.safety.controller_limits import check_controller_limits
 
@@ -93,11 +93,13 @@ def test_a_stopping_distance_limit_makes_the_controller_slow_the_arm(tmp_path):
             watcher = threading.Thread(target=watch, daemon=True)
             watcher.start()
             try:
-                robot.play(t, q)
+                stats = robot.play(t, q)
             except ProtectiveStop:
                 pytest.fail(f"protective stop: {[e['args']['reason'] for e in emu.events('fault', 'protective_stop')]}")
             done.set()
             watcher.join()
+            arm = emu.status()                       # play returned once the slowed arm had caught up
+            assert np.abs(np.array(arm["q"]) - q[-1]).max() <= ARRIVE_TOLERANCE and stats.lag_rad > ARRIVE_TOLERANCE
         finally:
             receive.disconnect()
             robot.close()
