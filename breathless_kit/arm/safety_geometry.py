@@ -67,6 +67,51 @@ def margins(q, config: SafetyConfig) -> list[tuple[GeometricLimit, np.ndarray]]:
     return out
 
 
+def margin_rates(q, qd, config: SafetyConfig) -> list[tuple[GeometricLimit, np.ndarray, np.ndarray]]:
+    """:func:`rates` over many samples: ``(limit, margin (N,), rate (N,))`` for ``q``, ``qd`` (N, 6)
+    (rad, rad/s), the limits and margins of :func:`margins` in its order, each margin's rate per
+    second (< 0: heading for the limit). The watched points' velocities are ``Σᵢ q̇ᵢ zᵢ × (p − oᵢ)``
+    over the joints that carry them; the cone angle's rate is ``(ω × axis_tool)·axis / sin θ``; a
+    joint range's margin is to its nearer end, as the emulator takes it (:func:`rates`, one pose at
+    a time, is the emulator's per-period shortcut; the tests hold the two equal)."""
+    q = np.asarray(q, dtype=float).reshape(-1, 6)
+    qd = np.asarray(qd, dtype=float).reshape(q.shape)
+    out = []
+    planes = [p for p in config.planes if p.restrict in ("tool", "tool_and_elbow")]
+    if planes or config.tool_cone is not None:
+        frames = dh_frames(q)
+        n = q.shape[0]
+        origins = np.stack([np.zeros((n, 3))] + [f[:, :3, 3] for f in frames[:5]], axis=1)      # o_0..o_5
+        axes = np.stack([np.broadcast_to([0.0, 0.0, 1.0], (n, 3))] + [f[:, :3, 2] for f in frames[:5]], axis=1)
+        last = frames[5]
+        tool = last[:, :3, 3] + np.einsum("nij,j->ni", last[:, :3, :3], np.asarray(config.tcp, dtype=float))
+        elbow = frames[1][:, :3, 3]
+        spin = axes * qd[:, :, None]                                   # q̇ᵢ zᵢ (N, 6, 3)
+        v = {"tool": np.cross(spin, tool[:, None, :] - origins).sum(axis=1),
+             "elbow": np.cross(spin[:, :2], elbow[:, None, :] - origins[:, :2]).sum(axis=1)}
+        x = {"tool": tool, "elbow": elbow}
+        for p in planes:
+            nrm, point = np.asarray(p.normal, dtype=float), np.asarray(p.point, dtype=float)
+            for who in ("tool", "elbow") if p.restrict == "tool_and_elbow" else ("tool",):
+                out.append((GeometricLimit("plane", p.name, who, "m"), -((x[who] - point) @ nrm), -(v[who] @ nrm)))
+        if config.tool_cone is not None:
+            axis, angle = config.tool_cone
+            axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+            z = last[:, :3, 2]
+            c = np.clip(z @ axis, -1.0, 1.0)
+            dcos = np.cross(spin.sum(axis=1), z) @ axis                  # d(cos θ)/dt
+            sin = np.sqrt(np.maximum(1.0 - c * c, 0.0))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rate = np.where(sin > 1e-9, dcos / sin, 0.0)
+            out.append((GeometricLimit("tool_orientation", "cone", "tool", "rad"), angle - np.arccos(c), rate))
+    for j, (lo, hi) in enumerate(config.joint_position):
+        if lo > -2 * np.pi or hi < 2 * np.pi:
+            low = q[:, j] - lo <= hi - q[:, j]
+            out.append((GeometricLimit("joint_position", JOINT_NAMES[j], JOINT_NAMES[j], "rad"),
+                        np.minimum(q[:, j] - lo, hi - q[:, j]), np.where(low, qd[:, j], -qd[:, j])))
+    return out
+
+
 def _chain(q):
     """UR's DH chain for one pose in plain floats (numpy's per-call overhead dominates a single
     chain): the origins o_0..o_6 (7, 3), the axes z_0..z_5 (6, 3) and tool0's rotation (3, 3) —

@@ -14,7 +14,7 @@ decelerates in proportion, the fastest at
 :data:`~breathless_kit.arm.controller.PROTECTIVE_DECELERATION`, so the arm stops along its
 path and every point's speed falls linearly to zero. Stopping time from a sample is
 ``DT + max|q̇| / a``; a point moving at ``v`` travels ``v·DT + v·(time − DT)/2``. This is the kit's
-model of the arm's braking (the emulator brakes the same way); UR's published stopping
+model of the arm's braking (:mod:`breathless_kit.arm.braking`; the emulator brakes the same way); UR's published stopping
 tables (user manual, appendix) measure longer stops for full extension and payload, so a
 configured stopping limit close to the model's value leaves little margin — the check says
 which quantity binds.
@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..arm import dynamics
+from ..arm.braking import braking_distance, braking_scale, stopping_time
 from ..arm.controller import DT, PROTECTIVE_DECELERATION
 from ..arm.safety_config import TOLERANCE, LimitSet, SafetyConfig
 from ..arm.ur5e import DH_A, DH_D, EFFORT_LIMIT, JOINT_NAMES
@@ -60,8 +61,8 @@ GENERAL_KINDS = ("momentum", "power", "tool_speed", "elbow_speed", "stopping_tim
 def stopping(qd, speed) -> tuple[np.ndarray, np.ndarray]:
     """``(time (N,) s, distance (N,) m)`` of a protective stop from joint speeds ``qd`` (N, 6)
     for a point moving at ``speed`` (N,) m/s (see the module docstring)."""
-    brake = np.abs(np.asarray(qd, dtype=float)).max(axis=1) / PROTECTIVE_DECELERATION
-    return DT + brake, speed * DT + 0.5 * speed * brake
+    w = np.abs(np.asarray(qd, dtype=float)).max(axis=1)
+    return stopping_time(w), braking_distance(speed, w)
 
 
 def controller_quantities(t, q, config: SafetyConfig) -> dict:
@@ -216,6 +217,10 @@ class ControllerCheck:
         self.margin = {k: getattr(self.limits, k) - share * (getattr(self.limits, k) - self.limits.margin(k))
                        for k in GENERAL_KINDS}
         self.joint_speed = np.asarray(self.limits.joint_speed, dtype=float) - share * TOLERANCE["joint_speed"]
+        from .approach import has_geometry
+
+        self.geometric = has_geometry(config)
+        """The configuration has planes, a tool cone or joint ranges: :meth:`stretch` slows before them too."""
         self.exact = 0          # samples that needed the exact pass (for the benchmark)
         self.screened = 0
         self.joint_speed_checked = np.ones(6, dtype=bool)
@@ -257,11 +262,10 @@ class ControllerCheck:
         b = self.bounds
         tool = w @ b.tool
         elbow = w @ b.elbow
-        brake = w.max(axis=1) / PROTECTIVE_DECELERATION
         m = self.margin
         need = (tool > m["tool_speed"]) | (elbow > m["elbow_speed"]) | (w @ b.momentum > m["momentum"])
-        need |= DT + brake > m["stopping_time"]
-        need |= np.maximum(tool, elbow) * (DT + 0.5 * brake) > m["stopping_distance"]
+        need |= stopping_time(w.max(axis=1)) > m["stopping_time"]
+        need |= braking_distance(np.maximum(tool, elbow), w.max(axis=1)) > m["stopping_distance"]
         # |a_cⱼ| ≤ Σ_{i≤j} aᵢ ρᵢⱼ + 3 W_j Σ_{i≤j} wᵢ ρᵢⱼ besides gravity, per link j (N, 6)
         acc = a @ b.com + 3.0 * np.cumsum(w, axis=1) * (w @ b.com)
         tau = (acc * b.mass) @ b.com.T + b.gravity              # (N, 6): Gᵢ + Σ_{j≥i} mⱼ ρᵢⱼ |a_cⱼ|
@@ -309,7 +313,8 @@ class ControllerCheck:
         of the stopping time ∝ 1/K; stopping distance ``v·DT/K + v·w/(2aK²)`` (its quadratic's
         root); power ≤ P/K (its gravity share ∝ 1/K, the rest faster); a torque's inertial share
         ∝ 1/K² over what gravity leaves of the rating (infinite when gravity alone takes it: a
-        ``holding_torque`` the retime refuses beforehand)."""
+        ``holding_torque`` the retime refuses beforehand); the slow-down before a plane, the cone or a
+        joint range: its allowed share of speed ∝ K (:func:`.approach.need`)."""
         n = q.shape[0]
         need = np.zeros(n)
         code = np.zeros(n, dtype=np.int16)
@@ -318,6 +323,13 @@ class ControllerCheck:
         j = np.argmax(js, axis=1)
         need = js[np.arange(n), j]
         code = j.astype(np.int16)
+        if self.geometric:                 # the slow-down before planes, the cone, joint ranges (.approach)
+            from .approach import need as approach_need
+
+            k = approach_need(q, qd, self.config, scale)
+            better = k > need
+            need = np.where(better, k, need)
+            code = np.where(better, len(STRETCH_CODES) - 1, code).astype(np.int16)
         rows = np.flatnonzero(self.screen(qd, qdd))
         if rows.size == 0:
             return need, code
@@ -327,9 +339,8 @@ class ControllerCheck:
         wmax = np.abs(qdr).max(axis=1)
         brake = wmax / PROTECTIVE_DECELERATION
         v = np.maximum(got["tool"], got["elbow"])
-        D = m["stopping_distance"]
-        a2 = v * brake / 2.0                              # D·K² − v·DT·K − v·w/(2a) = 0
-        k_dist = (v * DT + np.sqrt((v * DT) ** 2 + 4.0 * D * a2)) / (2.0 * D)
+        with np.errstate(divide="ignore"):              # the stretch 1/s that brings the stop within D
+            k_dist = 1.0 / braking_scale(v, m["stopping_distance"], wmax)
         z = np.zeros_like(qr)
         held = np.abs(dynamics.inverse_dynamics(qr, z, z, self.config.payload))
         inertial = np.abs(got["torque"] - dynamics.inverse_dynamics(qr, z, z, self.config.payload))
@@ -348,5 +359,6 @@ class ControllerCheck:
 
 
 STRETCH_CODES = tuple(f"joint speed {j}" for j in JOINT_NAMES) + (
-    "tool speed", "elbow speed", "momentum", "power", "stopping time", "stopping distance", "torque")
+    "tool speed", "elbow speed", "momentum", "power", "stopping time", "stopping distance", "torque",
+    "slow-down before a plane, the tool cone or a joint range")
 """The limits :meth:`ControllerCheck.stretch` names, in its code order."""

@@ -21,8 +21,11 @@ from dataclasses import dataclass, field
 from ..core.errors import UserError
 from ..core.problems import Problem
 
+CONTROLLER_SLOWDOWN = ("plane_slowdown", "orientation_slowdown", "joint_range_slowdown")
+"""The controller's own slow-down before a safety plane, the tool cone or a joint range (the stream
+would lag its timeline; :mod:`.approach`): the speed toward the limit against what the room allows."""
 CONTROLLER_KINDS = ("joint_speed", "tool_speed", "elbow_speed", "momentum", "power", "stopping_time",
-                    "stopping_distance", "torque")
+                    "stopping_distance", "torque") + CONTROLLER_SLOWDOWN
 """The controller's own limits (its safety configuration, less its tolerance) that slowing fixes."""
 CONTROLLER_GEOMETRY = ("plane", "tool_orientation", "joint_range", "holding_torque")
 """The controller's limits no timing can fix: a safety plane, the tool's orientation cone, a
@@ -37,7 +40,8 @@ UNITS = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²", "jer
          "discontinuity": "rad", "stale_samples": "samples", "workspace": "m", "singularity": "m",
          "joint_speed": "rad/s", "tool_speed": "m/s", "elbow_speed": "m/s", "momentum": "kg·m/s",
          "power": "W", "stopping_time": "s", "stopping_distance": "m", "torque": "N·m",
-         "holding_torque": "N·m", "plane": "m", "tool_orientation": "rad", "joint_range": "rad"}
+         "holding_torque": "N·m", "plane": "m", "tool_orientation": "rad", "joint_range": "rad",
+         "plane_slowdown": "m/s", "orientation_slowdown": "rad/s", "joint_range_slowdown": "rad/s"}
 
 INPUT_KINDS = ("discontinuity", "stale_samples")
 """Findings about the input itself (where it starts, readings that repeat): fix these first."""
@@ -93,6 +97,10 @@ class Finding(Problem):
     change: dict | None = field(default=None, compare=False)
     limit_set: str | None = None
     """A controller limit's set: ``normal``, ``reduced`` or ``rated`` (a joint's rated torque)."""
+    detail: tuple | None = field(default=None, compare=False)
+    """A slow-down finding's worst sample (:data:`CONTROLLER_SLOWDOWN`): ``(speed toward the limit,
+    the most the controller allows there, the most the kit allows, room, braking distance, fastest
+    joint rad/s)`` (:func:`~breathless_kit.safety.approach.detail`)."""
 
     @property
     def unit(self) -> str:
@@ -140,6 +148,9 @@ class Finding(Problem):
             d["near_dancer"] = self.near_dancer
         if self.limit_set is not None:
             d["limit_set"] = self.limit_set
+        if self.detail is not None:
+            d["detail"] = dict(zip(("speed", "controller_allows", "kit_allows", "room", "braking_distance",
+                                    "fastest_joint"), (round(float(x), 6) for x in self.detail)))
         return d
 
 

@@ -44,7 +44,8 @@ from .retime import RetimeRefused, refusals
 
 _ORDER = {"velocity": 1, "acceleration": 2, "jerk": 3, "tcp_speed": 1}
 _STRETCH_ORDER = {**_ORDER, "joint_speed": 1, "tool_speed": 1, "elbow_speed": 1, "momentum": 1, "power": 1,
-                  "stopping_time": 1, "stopping_distance": 2, "torque": 2}
+                  "stopping_time": 1, "stopping_distance": 2, "torque": 2,
+                  "plane_slowdown": 1, "orientation_slowdown": 1, "joint_range_slowdown": 1}
 """How each slowable quantity falls with a stretch ×k (≈ 1/kⁿ): the first guess of the search."""
 
 

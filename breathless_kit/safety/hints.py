@@ -29,7 +29,7 @@ import numpy as np
 
 from ..arm.controller import RATE
 from ..arm.ur5e import JOINT_NAMES
-from .findings import CONTROLLER_GEOMETRY, CONTROLLER_KINDS, GEOMETRY_KINDS, SPEED_KINDS, UNITS, Finding, order, span_text
+from .findings import CONTROLLER_GEOMETRY, CONTROLLER_KINDS, CONTROLLER_SLOWDOWN, GEOMETRY_KINDS, SPEED_KINDS, UNITS, Finding, order, span_text
 
 _ORDER = {"position": 0, "velocity": 1, "acceleration": 2, "jerk": 3}
 
@@ -279,7 +279,9 @@ def group(linter, report, relint):
         near = kind == "tcp_speed" and links == ("near_dancer",)
         detail = links if kind in ("tcp_speed", "discontinuity") else None
         limit_set = None
-        if kind in CONTROLLER_KINDS or kind == "holding_torque":
+        if kind in CONTROLLER_SLOWDOWN:
+            pass                     # links: the plane and point, the cone, the joint range's end
+        elif kind in CONTROLLER_KINDS or kind == "holding_torque":
             limit_set, links = links[0], None
         elif kind == "tool_orientation":
             limit_set, links = None, None
@@ -290,6 +292,8 @@ def group(linter, report, relint):
             f = _finding(kind, joint, links, limit, arr[sel], worse, label, near)
             if limit_set is not None:
                 f = dataclasses.replace(f, limit_set=limit_set)
+            if kind in CONTROLLER_SLOWDOWN:
+                f = _slowdown_numbers(f, (kind, joint, links, limit), linter.slow_detail)
             raw.append((f, detail))
     motion = getattr(linter.motif, "motion", None)
     if motion is not None and hasattr(motion, "problems"):
@@ -310,6 +314,18 @@ def group(linter, report, relint):
         findings += [advise(f, ctx, detail, geo.get(f.follows)) for f, detail in raw if f.follows]
     report.findings = order(findings)
     return report
+
+
+def _slowdown_numbers(f, key, numbers):
+    """A slow-down finding in its units: each span's value the speed toward the limit at its worst
+    sample, ``value``/``limit`` the worst span's speed and the most the kit allows there (their ratio
+    the span's, :mod:`.approach`), ``detail`` its numbers."""
+    spans = tuple((a, b, numbers[(key, a)][1] if (key, a) in numbers else v) for a, b, v in f.spans)
+    worst = numbers.get((key, f.worst[0])) if f.worst else None
+    if worst is None:
+        return dataclasses.replace(f, spans=spans)
+    ratio, speed, _, kit, *_ = worst
+    return dataclasses.replace(f, value=speed, limit=kit, spans=spans, detail=worst[1:])
 
 
 def path_problem_lines(motion) -> list[str]:
@@ -638,6 +654,8 @@ def describe_controller(f) -> str:
         angle, bound = (f.value, f.limit) if above else (-f.value, -f.limit)
         return (f"{f.joint} reaches {math.degrees(angle):.1f}°, {'above' if above else 'below'} its configured "
                 f"position range (the kit keeps within {math.degrees(bound):.1f}°: the range less 5°) {_when(f)}")
+    if f.kind in CONTROLLER_SLOWDOWN:
+        return describe_slowdown(f)
     if f.kind == "tool_orientation":
         return (f"the tool points {math.degrees(f.value):.1f}° from the cone's axis (the kit keeps within "
                 f"{math.degrees(f.limit):.1f}°: the cone less 3°) {_when(f)}")
@@ -650,6 +668,32 @@ def describe_controller(f) -> str:
     return (f"{who} reaches {_num(f.value, u, digits)} (the controller's {f.limit_set} limit "
             f"{_num(f.limit + tol, u, digits)} less its tolerance {_num(tol, u, digits)}: {_num(f.limit, u, digits)}) "
             f"{_when(f)}")
+
+
+def describe_slowdown(f) -> str:
+    """A slow-down finding in words: what heads for which limit how fast, with how much room; what a
+    protective stop from there needs; the most the room allows (the controller's, the kit's)."""
+    from .approach import MARGIN
+
+    if f.kind == "plane_slowdown":
+        name, who = f.links
+        what = f"the {who} heads for safety plane {name!r}"
+        size = lambda x: f"{x * 1000:.0f} mm"                      # noqa: E731
+        fast = lambda x: f"{x:.3f} m/s"                            # noqa: E731
+    else:
+        if f.kind == "orientation_slowdown":
+            what = "the tool axis turns toward the edge of its cone"
+        else:
+            what = f"{f.joint} heads for the {'upper' if f.links == ('above',) else 'lower'} end of its configured range"
+        size = lambda x: f"{math.degrees(x):.1f}°"                 # noqa: E731
+        fast = lambda x: f"{math.degrees(x):.1f} °/s"              # noqa: E731
+    if f.detail is None:                      # (a span beyond the memory cap)
+        return f"{what} faster than the controller lets it brake short of it {_when(f)}"
+    speed, ctrl, kit, room, braking, w = f.detail
+    return (f"{what} at {fast(speed)} with {size(room)} to go {_when(f)}: a protective stop from there "
+            f"(the fastest joint {w:.2f} rad/s) needs {size(braking)}, so the controller slows the arm down "
+            f"(the stream lags its timeline) above {fast(ctrl)}; the kit keeps {MARGIN:.0%} under it, "
+            f"{fast(kit)}")
 
 
 def advise(f, ctx, detail=None, cause=None) -> Finding:
@@ -726,7 +770,8 @@ def _controller_geometry_fix(f) -> str:
 
 
 _STRETCH_ORDER = {"joint_speed": 1, "tool_speed": 1, "elbow_speed": 1, "momentum": 1, "power": 1,
-                  "stopping_time": 1, "stopping_distance": 2, "torque": 2}
+                  "stopping_time": 1, "stopping_distance": 2, "torque": 2,
+                  **{k: 1 for k in CONTROLLER_SLOWDOWN}}
 """How each controller quantity falls with a time stretch ×k (≈ 1/kⁿ; power's gravity share ∝ 1/k)."""
 
 

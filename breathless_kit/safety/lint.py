@@ -213,6 +213,8 @@ class Linter:
         self.tail_q = np.zeros((0, 6))
         self.tail_p = np.zeros((0, 3))
         self.run = None  # the reading still held: [global start, length, t_start, q]
+        self._slow_tail = (np.zeros(0), np.zeros((0, 6)))   # the last samples, for the slow-down's speeds
+        self.slow_detail: dict = {}       # (span key, span start time) → the worst sample's numbers (:mod:`.approach`)
         self.q_min = np.full(6, np.inf)   # each joint's range over the whole trajectory (rad)
         self.q_max = np.full(6, -np.inf)
 
@@ -413,6 +415,60 @@ class Linter:
                 r = np.flatnonzero(value > limit)   # below: −q past −(min + 5°)
                 if r.size:
                     self.spans.add(("joint_range", JOINT_NAMES[j], (side,), limit), r + g0, value[r], t[r], t[r])
+        self._slowdown(t, q, g0)
+
+    def _slowdown(self, t, q, g0):
+        """The controller's slow-down before those limits (:mod:`.approach`): samples where a protective
+        stop from the motion's speed (5 % faster) would not end short of a limit it heads for. Joint
+        speeds are central differences across chunks (the last two samples carried over); samples
+        already within the limit's tolerance are its own finding."""
+        from ..arm.safety_config import TOLERANCE
+        from .approach import KINDS, MARGIN, approach, detail
+
+        prev_t, prev_q = self._slow_tail
+        te, qe = np.concatenate([prev_t, t]), np.concatenate([prev_q, q])
+        qd = np.gradient(qe, te, axis=0, edge_order=2 if te.size >= 3 else 1)[prev_t.size:] if te.size >= 2 \
+            else np.zeros_like(q)
+        self._slow_tail = te[-2:], qe[-2:]
+        w = np.abs(qd).max(axis=1)
+        for limit, g, speed, share in approach(q, qd, self.safety):
+            r = np.flatnonzero((share < 1.0 + MARGIN) & (g > TOLERANCE[limit.kind]))
+            if r.size == 0:
+                continue
+            ratio = (1.0 + MARGIN) / share[r]
+            if limit.kind == "joint_position":
+                lo, hi = self.safety.joint_position[JOINT_NAMES.index(limit.name)]
+                upper = hi - q[r, JOINT_NAMES.index(limit.name)] < q[r, JOINT_NAMES.index(limit.name)] - lo
+                groups = [(("above",), upper), (("below",), ~upper)]
+                joint = limit.name
+            else:
+                groups = [((limit.name, limit.point), np.ones(r.size, dtype=bool))]
+                joint = None
+            for links, sel in groups:
+                if not sel.any():
+                    continue
+                key = (KINDS[limit.kind], joint, links, 1.0)
+                rr = r[sel]
+                self.spans.add(key, rr + g0, ratio[sel], t[rr], t[rr])
+                self._slow_details(key, rr + g0, ratio[sel], [detail(g[rr[i]], speed[rr[i]], share[rr[i]], w[rr[i]])
+                                                              for i in _run_worst(rr, ratio[sel])])
+
+    def _slow_details(self, key, idx, ratio, worst):
+        """Keep, per span of ``key`` (by its start time), the worst sample's numbers (:func:`.approach.detail`):
+        ``worst`` are those of each run of consecutive ``idx``' worst sample."""
+        lst = self.spans.spans.get(key, [])
+        brk = np.flatnonzero(np.diff(idx) > 1) + 1
+        starts = np.concatenate([[0], brk])
+        top = np.maximum.reduceat(ratio, starts)
+        i = len(lst) - 1
+        for s, v, d in zip(starts[::-1], top[::-1], worst[::-1]):
+            while i >= 0 and lst[i][0] > idx[s]:
+                i -= 1
+            if i < 0 or lst[i][1] < idx[s]:
+                continue                 # a span beyond the memory cap
+            k = (key, lst[i][2])
+            if k not in self.slow_detail or self.slow_detail[k][0] < v:
+                self.slow_detail[k] = (float(v),) + d
 
     def _positions(self, t, q, g0):
         lim = self.profile.position
@@ -536,6 +592,14 @@ def _column_range(q, rows: int = 100) -> tuple[np.ndarray, np.ndarray]:
         parts += [wide.min(axis=0).reshape(rows, k), wide.max(axis=0).reshape(rows, k)]
     both = np.concatenate(parts)
     return both.min(axis=0), both.max(axis=0)
+
+
+def _run_worst(idx, values):
+    """Index into ``idx`` of the largest of ``values`` in each run of consecutive indices (in order)."""
+    brk = np.flatnonzero(np.diff(idx) > 1) + 1
+    starts = np.concatenate([[0], brk])
+    ends = np.concatenate([brk, [idx.size]])
+    return [int(a + np.argmax(values[a:b])) for a, b in zip(starts, ends)]
 
 
 def _wide_difference(q, order: int, m: int) -> np.ndarray:

@@ -84,6 +84,7 @@ import time
 import numpy as np
 
 from ...arm import ur5e
+from ...arm.braking import braking_distance, braking_scale, stopping_time
 from ...arm.controller import (  # the controller's facts have one home; the emulator's short names
     DT,
     PROGRAM_STOP_DECELERATION,
@@ -479,7 +480,7 @@ class Controller:
 
         w = float(np.abs(qd).max())
         v = point_speed(self._watch(), qd)
-        return self.dt + w / PROTECTIVE_DECELERATION, v * self.dt + v * w / (2 * PROTECTIVE_DECELERATION)
+        return stopping_time(w, self.dt), braking_distance(v, w, self.dt)
 
     def _approach_scale(self, qd) -> float | None:
         """The slow-down before the geometric limits (planes, tool cone, joint ranges): the largest
@@ -761,14 +762,9 @@ class Controller:
 def _braking_fit(rate: float, room: float, w: float, dt: float) -> float:
     """The largest ``s`` in [0, 1] with ``s·rate·dt + s²·rate·w/(2a) ≤ room``: a point approaching at
     ``s·rate`` keeps going for one period, then slows in step with the fastest joint (``s·w`` rad/s,
-    braking at ``a`` = PROTECTIVE_DECELERATION) and stops within ``room``."""
-    if rate <= 0:
-        return 1.0
-    if room <= 0:
-        return 0.0
-    a, b = rate * w / (2 * PROTECTIVE_DECELERATION), rate * dt
-    root = 2 * room / (b + math.sqrt(b * b + 4 * a * room))     # (−b + √(b² + 4a·room)) / 2a, stable
-    return min(1.0, root)
+    braking at ``a`` = PROTECTIVE_DECELERATION) and stops within ``room`` — the kit's braking model,
+    :func:`breathless_kit.arm.braking.braking_scale` (the lint predicts this slow-down with it)."""
+    return min(1.0, braking_scale(rate, room, w, dt))
 
 
 class _Shifted:
