@@ -25,6 +25,9 @@ def register(sub):
     p.add_argument("--gain", type=float, default=None, help="servoJ gain (100–2000; default 1000, 400 for recordings)")
     p.add_argument("--fit", action="store_true",
                    help="retime a too-fast trajectory: slow it down only where a speed limit fails")
+    p.add_argument("--safety", default="stage", metavar="CONFIG",
+                   help="the controller's safety configuration the lint (and --fit) keeps inside "
+                        "(a YAML file, or stage: the kit's own, the default)")
     p.set_defaults(func=_cmd_play)
 
     p = sub.add_parser("detect-tap", help="find the first tap in a force log (CSV t,fx,fy,fz in N)")
@@ -140,11 +143,14 @@ def _cmd_play(args) -> int:
     if recording or (t.size > 1 and np.ptp(np.diff(t)) > 1e-6):
         t, q = clean_recording(t, q)
     t = t - t[0]
-    report = lint(t, q, args.profile, recording=recording, motif=motif, source=args.source)
+    from ..safety.controller_limits import get_safety
+
+    safety = get_safety(getattr(args, "safety", "stage"))
+    report = lint(t, q, args.profile, recording=recording, motif=motif, source=args.source, safety=safety)
     if not report.ok and getattr(args, "fit", False) and motif is None:
         from ..safety.retime import retime
 
-        t, q, info = retime(t, q, args.profile, source=args.source)  # refuses what slowing cannot fix
+        t, q, info = retime(t, q, args.profile, source=args.source, safety=safety)  # refuses what slowing cannot fix
         print(f"{args.source}: " + "\n".join(info.lines()))
         report = info.report
     elif not report.ok and motif is None and report.kinds() <= {"velocity", "acceleration", "jerk", "tcp_speed"}:

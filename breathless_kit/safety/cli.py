@@ -25,6 +25,9 @@ def register(sub):
                    help="largest distance from the recorded path, rad (default and maximum 0.02)")
     p.add_argument("--rate", type=float, default=RATE, help=f"output rate, Hz (default {RATE:g})")
     p.add_argument("--profile", default="stage", help="profile for the ramps and the final lint (default stage)")
+    p.add_argument("--safety", default="stage", metavar="CONFIG",
+                   help="the controller's safety configuration the recording is slowed for and checked against "
+                        "(a YAML file, or stage: the kit's own, the default)")
     p.set_defaults(func=_cmd_clean)
 
 
@@ -90,6 +93,9 @@ def _cmd_clean(args) -> int:
     from .retime import RetimeRefused
 
     get_profile(args.profile)
+    from .controller_limits import get_safety
+
+    safety = get_safety(args.safety)          # a bad file: its problem named, exit 2, before any work
     if not 0 < args.max_deviation <= 0.02:
         raise UserError(f"--max-deviation {args.max_deviation:g}: give a value above 0 and at most 0.02 rad")
     from ..core.options import check_rate, check_take
@@ -99,21 +105,23 @@ def _cmd_clean(args) -> int:
     t, q = load_trajectory(args.recording, allow_repeated_times=True)
     check_take(args.recording, t)
     try:
-        (tc, qc), info = clean(t, q, args.max_deviation, args.rate, args.profile, source=args.recording)
+        (tc, qc), info = clean(t, q, args.max_deviation, args.rate, args.profile, source=args.recording,
+                               safety=safety)
     except RetimeRefused as e:
         print(e.report.summary())
         print(f"{args.recording}: slowing down cannot fix this; nothing written to {out}")
         return 1
     print(f"{args.recording}: " + "\n".join(info.lines()))
-    report = write_checked(out, tc, qc, args.profile)
+    report = write_checked(out, tc, qc, args.profile, safety=safety)
     print(report.summary())
     if not report.ok:
         print(f"{out}: not written (the cleaned recording does not pass the lint)", file=sys.stderr)
     return 0 if report.ok else 1
 
 
-def write_checked(out, t, q, profile="stage", stage=None):
-    """Write ``(t, q)`` to ``out`` only if the file, read back, passes the lint; returns that lint.
+def write_checked(out, t, q, profile="stage", stage=None, safety="stage"):
+    """Write ``(t, q)`` to ``out`` only if the file, read back, passes the lint (under the controller's
+    configuration ``safety``); returns that lint.
 
     The verdict is the file's, after its number formatting: it is written beside ``out``,
     read back and linted, and moved into place only when clean (otherwise removed).
@@ -123,4 +131,5 @@ def write_checked(out, t, q, profile="stage", stage=None):
     from .lint import lint
 
     return write_verified(out, lambda tmp: save_trajectory(tmp, t, q),
-                          lambda tmp: lint(*load_trajectory(tmp), profile, stage=stage, source=str(out)))
+                          lambda tmp: lint(*load_trajectory(tmp), profile, stage=stage, source=str(out),
+                                           safety=safety))
