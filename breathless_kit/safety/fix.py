@@ -2,7 +2,8 @@
 
 When only speed checks fail (velocity, acceleration, jerk, TCP speed, and the controller's
 limits that fall with speed: joint, tool and elbow speed, momentum, power, stopping time and
-distance, torque beyond what gravity alone asks), two changes can fix it, and
+distance, torque beyond what gravity alone asks, the slow-down before a plane, the tool cone or a
+joint range), two changes can fix it, and
 :func:`fix_motif` writes the smaller (a controller limit names no one term: the stretch):
 
 - a uniform time stretch ×k: every freq ÷ k and decay ÷ k, duration × k

@@ -512,8 +512,9 @@ def retime(t, q, profile="stage", stage=None, *, rest: bool = False, max_blend: 
     precision : the rounding step of ``q`` (rad); ``"auto"`` estimates it from the data (a file
         written with 6 decimals: 1e-6), so rounding is not retimed as jerk (see :mod:`.lint`)
     safety, limit_set, limits : the controller's configuration and limit set, as for :func:`lint`
-        (momentum, power, tool/elbow speed, stopping time/distance, joint speed and torque are
-        slowed for too; a torque gravity alone asks is refused)
+        (momentum, power, tool/elbow speed, stopping time/distance, joint speed and torque, and the
+        controller's slow-down before a plane, the tool cone or a joint range are slowed for too;
+        a torque gravity alone asks, and the planes, cone and ranges themselves, are refused)
     hints : the lints before and after write their fixes (False: the verdict alone, what the
         lint asks for when it tries this retime to check its own ``--fit`` advice)
 

@@ -487,7 +487,8 @@ class Controller:
         ``s ≤ 1`` such that a protective stop from ``s·qd`` ends short of each limit the motion heads
         for (the braking model of :meth:`_stopping_scale`, with the margin's own rate along ``qd``).
         A limit the arm is within :data:`LIMIT_REACHED` of — or beyond — while its program still
-        drives it on: a protective stop naming the limit, and None."""
+        drives it on: a protective stop naming the limit, and None. The lint predicts this slow-down
+        on every sample (:mod:`breathless_kit.safety.approach`, the same margins, rates and braking)."""
         if not self._geometric or not np.any(qd):
             return 1.0
         from ...arm.safety_geometry import rates
