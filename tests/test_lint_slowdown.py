@@ -328,3 +328,39 @@ def test_the_cli_names_the_limit_and_the_fit_and_clean_writes_a_file_that_passes
                            "--profile", "ur5e", "--safety", str(path)], capture_output=True, text=True)
     assert done.returncode == 0, done.stdout + done.stderr
     assert lint(*load_trajectory(cleaned), "ur5e", safety=str(path)).ok     # the file as written, read back
+
+
+def test_lint_fix_slows_a_motif_for_it_and_the_file_read_back_passes(tmp_path):
+    """A 2 Hz flick: wrist_3 swings 0.235 rad, its turning point 5.5° short of the end of its range,
+    while shoulder_pan (3 rad/s at its fastest) is the fastest joint: a stop from there would carry
+    wrist_3 past the end. `breathless lint --fix` slows the motif (a uniform stretch, the new kind
+    named as the reason) and the file it writes, read back, lints clean under that configuration."""
+    from breathless_kit.motion.motif import load_motif
+    from breathless_kit.safety.lint import lint_motif
+
+    w = 2 * math.pi * 2.0
+    amp = 2.95 / w
+    path = tmp_path / "range.yaml"
+    path.write_text("safety:\n  name: wrist range\n  normal: " + json.dumps(GENERAL) + "\n  joint_position: "
+                    + json.dumps([[-360, 360]] * 5 + [[-360, round(math.degrees(amp) + 5.5, 3)]]) + "\n")
+    motif = tmp_path / "flick.yaml"
+    motif.write_text(f"""name: flick
+duration: 2
+joints:
+  shoulder_pan: {{terms: [{{amp: {3.0 / w:.4f}, freq: 2, phase: -0.8}}]}}
+  shoulder_lift: {{offset: -1.9}}
+  elbow: {{offset: 1.0}}
+  wrist_1: {{offset: -0.9}}
+  wrist_2: {{offset: -1.5708}}
+  wrist_3: {{terms: [{{amp: {amp:.4f}, freq: 2}}]}}
+""")
+    run = [sys.executable, "-m", "breathless_kit.cli", "lint", str(motif), "--profile", "ur5e", "--safety", str(path)]
+    before = subprocess.run(run, capture_output=True, text=True)
+    assert before.returncode == 1 and "joint_range_slowdown" in before.stdout, before.stdout + before.stderr
+    assert "slow the motif down" in before.stdout                       # the advice, checked on a copy
+    out = tmp_path / "fixed.yaml"
+    fixed = subprocess.run(run + ["--fix", "-o", str(out)], capture_output=True, text=True)
+    assert fixed.returncode == 0, fixed.stdout + fixed.stderr
+    assert "uniform time stretch" in fixed.stdout and "slowed because of joint_range_slowdown" in fixed.stdout
+    back = lint_motif(load_motif(out), "ur5e", safety=str(path))
+    assert back.ok, back.summary()                                       # the file as written passes
