@@ -330,6 +330,29 @@ def test_the_cli_names_the_limit_and_the_fit_and_clean_writes_a_file_that_passes
     assert lint(*load_trajectory(cleaned), "ur5e", safety=str(path)).ok     # the file as written, read back
 
 
+FLICK_W = 2 * math.pi * 2.0
+FLICK_AMP = 2.95 / FLICK_W
+
+
+def _flick(folder):
+    """A 2 Hz flick (see below) and a configuration whose wrist_3 range ends 5.5° past its turning point."""
+    path = folder / "range.yaml"
+    path.write_text("safety:\n  name: wrist range\n  normal: " + json.dumps(GENERAL) + "\n  joint_position: "
+                    + json.dumps([[-360, 360]] * 5 + [[-360, round(math.degrees(FLICK_AMP) + 5.5, 3)]]) + "\n")
+    motif = folder / "flick.yaml"
+    motif.write_text(f"""name: flick
+duration: 2
+joints:
+  shoulder_pan: {{terms: [{{amp: {3.0 / FLICK_W:.4f}, freq: 2, phase: -0.8}}]}}
+  shoulder_lift: {{offset: -1.9}}
+  elbow: {{offset: 1.0}}
+  wrist_1: {{offset: -0.9}}
+  wrist_2: {{offset: -1.5708}}
+  wrist_3: {{terms: [{{amp: {FLICK_AMP:.4f}, freq: 2}}]}}
+""")
+    return path, motif
+
+
 def test_lint_fix_slows_a_motif_for_it_and_the_file_read_back_passes(tmp_path):
     """A 2 Hz flick: wrist_3 swings 0.235 rad, its turning point 5.5° short of the end of its range,
     while shoulder_pan (3 rad/s at its fastest) is the fastest joint: a stop from there would carry
@@ -338,22 +361,7 @@ def test_lint_fix_slows_a_motif_for_it_and_the_file_read_back_passes(tmp_path):
     from breathless_kit.motion.motif import load_motif
     from breathless_kit.safety.lint import lint_motif
 
-    w = 2 * math.pi * 2.0
-    amp = 2.95 / w
-    path = tmp_path / "range.yaml"
-    path.write_text("safety:\n  name: wrist range\n  normal: " + json.dumps(GENERAL) + "\n  joint_position: "
-                    + json.dumps([[-360, 360]] * 5 + [[-360, round(math.degrees(amp) + 5.5, 3)]]) + "\n")
-    motif = tmp_path / "flick.yaml"
-    motif.write_text(f"""name: flick
-duration: 2
-joints:
-  shoulder_pan: {{terms: [{{amp: {3.0 / w:.4f}, freq: 2, phase: -0.8}}]}}
-  shoulder_lift: {{offset: -1.9}}
-  elbow: {{offset: 1.0}}
-  wrist_1: {{offset: -0.9}}
-  wrist_2: {{offset: -1.5708}}
-  wrist_3: {{terms: [{{amp: {amp:.4f}, freq: 2}}]}}
-""")
+    path, motif = _flick(tmp_path)
     run = [sys.executable, "-m", "breathless_kit.cli", "lint", str(motif), "--profile", "ur5e", "--safety", str(path)]
     before = subprocess.run(run, capture_output=True, text=True)
     assert before.returncode == 1 and "joint_range_slowdown" in before.stdout, before.stdout + before.stderr
@@ -364,3 +372,31 @@ joints:
     assert "uniform time stretch" in fixed.stdout and "slowed because of joint_range_slowdown" in fixed.stdout
     back = lint_motif(load_motif(out), "ur5e", safety=str(path))
     assert back.ok, back.summary()                                       # the file as written passes
+
+
+def test_the_shows_advice_gives_the_cue_a_speed_that_clears_it(tmp_path):
+    """The flick as a cue of a show linted under the same configuration: the finding names the cue
+    and a `speed:` for its Args, checked as the show would play it; with that speed it is gone."""
+    import csv
+
+    from breathless_kit.show.compile import compile_show, lint_show
+    from breathless_kit.show.sheet import load_sheet
+
+    (tmp_path / "motifs").mkdir()
+    path, _ = _flick(tmp_path / "motifs")
+    folder = tmp_path / "sheet"
+    folder.mkdir()
+
+    def show_lint(args):
+        with (folder / "Material.csv").open("w", newline="") as f:
+            csv.writer(f).writerows([("Name", "Motif", "Args"), ("Flick", "flick", args)])
+        with (folder / "Sequence.csv").open("w", newline="") as f:
+            csv.writer(f).writerows([("Material", "Duration", "Music", "Lighting", "Notes"), ("Flick", 4, "", "", "")])
+        show = compile_show(load_sheet(folder), profile="ur5e", safety=str(path))
+        return lint_show(show, profile="ur5e", safety=str(path))
+
+    f, = [f for f in show_lint("None").findings if f.kind == "joint_range_slowdown"]
+    assert f.cue == 0 and "speed:" in f.fix and set(f.change) == {"Args.speed"}
+    speed = f.change["Args.speed"]
+    assert 0.5 < speed < 1.0
+    assert "joint_range_slowdown" not in show_lint(f"speed:{speed:g}").kinds()
