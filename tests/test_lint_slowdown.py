@@ -87,6 +87,23 @@ def test_the_lower_end_is_watched_the_same_way():
     assert f.links == ("below",) and f.value == pytest.approx(3.0) and "lower end" in f.what
 
 
+def test_the_verdict_is_the_same_in_any_chunking():
+    """Chunks of 1, 2 and 37 samples and the whole: the same spans and numbers (a chunk's last
+    sample waits for the next chunk's first, the trajectory's last for the end)."""
+    from breathless_kit.safety.lint import lint_chunks
+
+    t = np.arange(0.0, 0.3 + 1e-9, DT)
+    q = np.tile(ur5e.HOME, (t.size, 1))
+    q[:, 5] = math.radians(RANGE_END - 6) - 3.0 * (t[-1] - t) + 0.2 * (t[-1] - t) ** 2
+    whole = _found(lint(t, q, "ur5e", safety=wrist_range(), hints=False), "joint_range_slowdown")
+    assert whole
+    for cuts in ([1, 2, 150], [37, 74, 111, 148], [149, 150]):
+        edges = [0, *cuts, t.size]
+        chunks = [(t[a:b], q[a:b]) for a, b in zip(edges[:-1], edges[1:])]
+        got = _found(lint_chunks(chunks, "ur5e", safety=wrist_range(), hints=False), "joint_range_slowdown")
+        assert [(f.spans, f.value, f.limit, f.detail) for f in got] == [(f.spans, f.value, f.limit, f.detail) for f in whole]
+
+
 def _jacobian6(q, h=1e-6):
     """The tool0 Jacobian (6, 6): linear velocity and angular velocity per joint speed, by central
     differences of ``ur5e.fk`` (the angular part from Ṙ·Rᵀ)."""
@@ -212,9 +229,9 @@ def test_the_emulator_slows_the_same_samples_only_five_percent_faster(case):
 
 
 # ----- (b) through the real ur_rtde client: the stream lags only where the lint said -----------------
-def _stop_hard(scale=1.0, rate=500.0, q_end=math.radians(34.8)):
-    """shoulder_pan swings up to π rad/s and holds it while wrist_3, at 2.9 rad/s toward the upper end
-    of its range (40° here), stops hard (39.5 rad/s², its rise and fall over 35 ms) 5.2° short of it, then
+def _stop_hard(scale=1.0, rate=500.0, q_end=math.radians(34.9)):
+    """shoulder_pan swings up to 2.9 rad/s and holds it while wrist_3, at 2.9 rad/s toward the upper end
+    of its range (40° here), stops hard (39.5 rad/s², its rise and fall over 35 ms) 5.1° short of it, then
     the pan comes to rest; ``scale`` > 1 plays the same poses that much slower. The pan is the fastest
     joint during the stop, so a protective stop from there would carry wrist_3 past the end."""
     fine = 20
@@ -232,7 +249,7 @@ def _stop_hard(scale=1.0, rate=500.0, q_end=math.radians(34.8)):
     T = 1.1
     tt = np.arange(int(round(T * rate * fine)) + 1) * h
     wrist = velocity(tt, 2.9, 0.15, 0.3, 0.1, 39.5, 0.035)
-    pan = velocity(tt, 3.05, 0.25, 0.25, 0.25, 12.0, 0.1)
+    pan = velocity(tt, 2.9, 0.25, 0.25, 0.25, 12.0, 0.1)
     q = np.tile(ur5e.HOME, (tt.size, 1))
     for j, v in ((0, pan), (5, wrist)):
         q[:, j] += np.concatenate([[0.0], np.cumsum((v[1:] + v[:-1]) / 2) * h])
@@ -242,8 +259,10 @@ def _stop_hard(scale=1.0, rate=500.0, q_end=math.radians(34.8)):
     return t, qs
 
 
-def _stream(robot, receive, t, q):
-    """Play ``(t, q)``; the controller's own speed scaling (RTDE speed_scaling) seen every 2 ms."""
+def _stream(emu, robot, receive, t, q):
+    """Play ``(t, q)``: ``(periods the emulated controller slowed the arm, RTDE speed_scaling polled
+    every 2 ms or so)`` — the count is the controller's own, every period; the polling is what a
+    client sees (it may miss a short dip on a busy machine, never invent one)."""
     seen, done = [], threading.Event()
 
     def watch():
@@ -252,6 +271,7 @@ def _stream(robot, receive, t, q):
             time.sleep(0.002)
 
     robot.move_to_start(t, q)
+    before = emu.status()["slowed_periods"]
     watcher = threading.Thread(target=watch, daemon=True)
     watcher.start()
     try:
@@ -259,14 +279,14 @@ def _stream(robot, receive, t, q):
     finally:
         done.set()
         watcher.join()
-    return np.array(seen)
+    return emu.status()["slowed_periods"] - before, np.array(seen)
 
 
 @pytest.mark.emulator
 def test_what_the_lint_passes_streams_on_time_what_it_flags_lags_and_its_retime_does_not(tmp_path):
     """wrist_3 within ±360°/[−360°, 40°] on the emulator and in the lint, the same file. The hard stop
-    (above) is flagged — the new kind alone — and the emulated controller slows the stream (speed_scaling
-    well below 1); the same poses 1.4× slower pass and stream unslowed; the retime of the fast one
+    (above) is flagged — the new kind alone — and the emulated controller slows the stream (its own
+    count of slowed periods; RTDE speed_scaling below 1); the same poses 1.4× slower pass and stream unslowed; the retime of the fast one
     (what `play --fit` plays) passes the lint and streams unslowed too."""
     import rtde_receive
 
@@ -281,7 +301,7 @@ def test_what_the_lint_passes_streams_on_time_what_it_flags_lags_and_its_retime_
     flagged = lint(*fast, "ur5e", safety=cfg, hints=False)
     assert flagged.kinds() == {"joint_range_slowdown"}, flagged.summary()
     over = flagged.findings[0].value / flagged.findings[0].limit
-    assert over > 1.1                              # 1.05·1.07: past where the emulator slows it (the profile's
+    assert over > 1.08                             # 1.05·1.03: past where the emulator slows it (the profile's
                                                    # speed and acceleration allow little more)
     assert lint(*slow, "ur5e", safety=cfg, hints=False).ok
     t2, q2, info = retime(*fast, "ur5e", safety=cfg, hints=False)
@@ -290,16 +310,17 @@ def test_what_the_lint_passes_streams_on_time_what_it_flags_lags_and_its_retime_
         robot = connect(f"ur:{emu.host}", profile="ur5e")
         receive = rtde_receive.RTDEReceiveInterface(emu.host)
         try:
-            lagged = _stream(robot, receive, *fast)
-            on_time = _stream(robot, receive, *slow)
-            fitted = _stream(robot, receive, t2, q2)
+            lagged, lagged_seen = _stream(emu, robot, receive, *fast)
+            on_time, on_time_seen = _stream(emu, robot, receive, *slow)
+            fitted, fitted_seen = _stream(emu, robot, receive, t2, q2)
         finally:
             receive.disconnect()
             robot.close()
         assert not emu.events("fault", "protective_stop")
-    assert lagged.min() < 0.98                     # the controller slowed the flagged stream itself
-    assert on_time.size and on_time.min() == 1.0   # never slowed
-    assert fitted.size and fitted.min() == 1.0
+    assert lagged >= 5                             # the controller slowed the flagged stream itself (10 ms or more)
+    assert lagged_seen.min() > 0.9                 # by about 1.05/1.10: no more than the lint's figures say
+    assert on_time == 0 and set(on_time_seen) == {1.0}    # never slowed
+    assert fitted == 0 and set(fitted_seen) == {1.0}
 
 
 # ----- the CLI: the words, the fix it checked, and `breathless clean --safety` ------------------------

@@ -27,8 +27,8 @@ from .controller import DT, PROTECTIVE_DECELERATION
 
 
 def stopping_time(w, dt: float = DT):
-    """Seconds a protective stop takes from a fastest joint speed ``w`` rad/s (scalar or array)."""
-    return dt + np.abs(w) / PROTECTIVE_DECELERATION if np.ndim(w) else dt + abs(w) / PROTECTIVE_DECELERATION
+    """Seconds a protective stop takes from a fastest joint speed ``w`` ≥ 0 rad/s (scalar or array)."""
+    return dt + w / PROTECTIVE_DECELERATION
 
 
 def braking_distance(speed, w, dt: float = DT):

@@ -262,10 +262,11 @@ class ControllerCheck:
         b = self.bounds
         tool = w @ b.tool
         elbow = w @ b.elbow
+        fastest = w.max(axis=1)
         m = self.margin
         need = (tool > m["tool_speed"]) | (elbow > m["elbow_speed"]) | (w @ b.momentum > m["momentum"])
-        need |= stopping_time(w.max(axis=1)) > m["stopping_time"]
-        need |= braking_distance(np.maximum(tool, elbow), w.max(axis=1)) > m["stopping_distance"]
+        need |= stopping_time(fastest) > m["stopping_time"]
+        need |= braking_distance(np.maximum(tool, elbow), fastest) > m["stopping_distance"]
         # |a_cⱼ| ≤ Σ_{i≤j} aᵢ ρᵢⱼ + 3 W_j Σ_{i≤j} wᵢ ρᵢⱼ besides gravity, per link j (N, 6)
         acc = a @ b.com + 3.0 * np.cumsum(w, axis=1) * (w @ b.com)
         tau = (acc * b.mass) @ b.com.T + b.gravity              # (N, 6): Gᵢ + Σ_{j≥i} mⱼ ρᵢⱼ |a_cⱼ|

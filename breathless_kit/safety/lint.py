@@ -33,7 +33,8 @@ and torque, each its limit less the controller's tolerance (:mod:`.controller_li
 central differences of the samples; a sample's verdict waits for the two samples after it),
 a torque that gravity alone asks (``holding_torque``: no speed fixes it), and, when the
 configuration has them, its safety planes (tool, elbow) and tool orientation cone — geometry:
-refused, never retimed. Consecutive
+refused, never retimed — and the controller's own slow-down before those (:mod:`.approach`:
+``plane_slowdown``, ``orientation_slowdown``, ``joint_range_slowdown``; retimed). Consecutive
 violating samples make one span; the spans of one check, joint (or link pair) and cause
 (the sinusoid term, key, path or cue behind them, :func:`.hints.causes`) make one
 finding, ordered root cause first, whose fix names a change the lint has verified on a
@@ -417,19 +418,26 @@ class Linter:
                     self.spans.add(("joint_range", JOINT_NAMES[j], (side,), limit), r + g0, value[r], t[r], t[r])
         self._slowdown(t, q, g0)
 
-    def _slowdown(self, t, q, g0):
+    def _slowdown(self, t, q, g0, final=False):
         """The controller's slow-down before those limits (:mod:`.approach`): samples where a protective
         stop from the motion's speed (5 % faster) would not end short of a limit it heads for. Joint
-        speeds are central differences across chunks (the last two samples carried over); samples
-        already within the limit's tolerance are its own finding."""
+        speeds are central differences, across chunks too: a chunk's last sample waits for the next
+        chunk (the last three samples are carried over), the trajectory's last one for :meth:`finish`
+        (``final``; its ends take the second-order one-sided difference). Samples already within the
+        limit's tolerance are its own finding."""
         from ..arm.safety_config import TOLERANCE
         from .approach import KINDS, MARGIN, approach, detail
 
         prev_t, prev_q = self._slow_tail
         te, qe = np.concatenate([prev_t, t]), np.concatenate([prev_q, q])
-        qd = np.gradient(qe, te, axis=0, edge_order=2 if te.size >= 3 else 1)[prev_t.size:] if te.size >= 2 \
-            else np.zeros_like(q)
-        self._slow_tail = te[-2:], qe[-2:]
+        h = prev_t.size
+        self._slow_tail = te[-3:], qe[-3:]
+        lo, hi = max(h - 1, 0), te.size if final else te.size - 1   # the last chunk's last sample, not this one's
+        if hi <= lo:
+            return
+        qd = np.gradient(qe, te, axis=0, edge_order=2 if te.size >= 3 else 1)[lo:hi] if te.size >= 2 \
+            else np.zeros((hi - lo, 6))
+        t, q, g0 = te[lo:hi], qe[lo:hi], g0 - h + lo
         w = np.abs(qd).max(axis=1)
         for limit, g, speed, share in approach(q, qd, self.safety):
             r = np.flatnonzero((share < 1.0 + MARGIN) & (g > TOLERANCE[limit.kind]))
@@ -555,6 +563,8 @@ class Linter:
 
         if self.controller is not None and self.tail_t.size:   # the last samples' verdicts
             self._controller(self.tail_t, self.tail_q, self.n - self.tail_t.size, final=True)
+        if self._slow_tail[0].size:                             # the last sample's slow-down verdict
+            self._slowdown(np.zeros(0), np.zeros((0, 6)), self.n, final=True)
         dur = 0.0 if self.t_first is None else self.t_last - self.t_first
         report = Report(findings=[], source=self.source, profile=self.profile.name, samples=self.n,
                         duration=dur, omitted=self.spans.omitted,

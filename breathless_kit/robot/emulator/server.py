@@ -317,7 +317,7 @@ class Emulator:
                 "program": c.program.name if c.program else None,
                 "int_offset": c.offset, "stalled": self.stalled, "sessions": len(self.sessions),
                 "received": dict(self.received), "servoj_last": self.servoj_last,
-                "overruns": self.overruns, "watchdog_hz": c.watchdog_hz,
+                "overruns": self.overruns, "watchdog_hz": c.watchdog_hz, "slowed_periods": c.slowed_periods,
                 "watchdog_gap_max_s": round(c.watchdog_gap(), 6), "input_int": list(c.in_int), "input_double": list(c.in_double),
             }
 

@@ -175,6 +175,7 @@ class Controller:
         self.limit_set = "normal"   # the limit set in force: the reduced input or a trigger plane (_mode)
         self.reduced_input = False  # the configurable safety input wired to Reduced Mode (side channel)
         self.speed_scaling = 1.0    # < 1 while the stopping time/distance limits slow the arm
+        self.slowed_periods = 0     # periods the controller's own scaling has slowed the arm (status())
         self.speed_slider = 1.0     # the pendant's speed slider (RTDE target_speed_fraction; RTDEIO setSpeedSlider)
         self.clock = clock or time.perf_counter   # the wall clock the safety checks measure against
         self._recent = [None] * (SAFETY_WINDOW + 1)       # (wall time, controller time, q) of the last periods
@@ -544,6 +545,8 @@ class Controller:
         if scale is None:
             return None
         self.speed_scaling = scale
+        if scale < 1.0:
+            self.slowed_periods += 1
         return slider * scale
 
     def _limiter(self, qd) -> float | None:
@@ -630,7 +633,7 @@ class Controller:
                                  f"{name} {value:.3g} {unit} above the {self.limit_set} limit {limit:g} {unit}")
                 return False
         over = np.abs(qd[0]) / np.asarray(lim.joint_speed)
-        if np.any(over > 1.0):
+        if np.any(over > 1.0 + 1e-9):      # (a joint held at the hardware's π rad/s measures π + rounding)
             j = int(np.argmax(over))
             self._limit_stop("joint_speed", abs(qd[0, j]), lim.joint_speed[j], "rad/s",
                              f"joint speed: {ur5e.JOINT_NAMES[j]} {math.degrees(abs(qd[0, j])):.1f} °/s above the "
