@@ -5,10 +5,10 @@ Ten minutes (``BENCH_FULL=1``: an hour) of the dance phrase of ``bench_controlle
 baseline, measured in the same run: no planes, cone or ranges, so neither the geometric check nor
 its slow-down runs) and under the same configuration with a tool-and-elbow plane, a tool plane, a
 tool cone and a joint range — far enough that the phrase meets none of them, the cost of looking.
-The runs alternate (three rounds, the best of each kept) so a burst of load elsewhere falls on both.
-Figures: seconds and the ratio to the baseline; and the slow-down's own share, timed alone
-(:func:`breathless_kit.safety.approach.approach` over the same samples with their central
-differences)."""
+The geometric limits without the slow-down check are measured too (``Linter._slowdown`` turned
+off), and the runs alternate (three rounds, the best of each kept) so a burst of load elsewhere
+falls on all alike. Figures: seconds and ratios; and what the screen saves
+(:func:`breathless_kit.safety.approach.approach`'s exact rates on every sample)."""
 from __future__ import annotations
 
 import dataclasses
@@ -47,25 +47,39 @@ def run():
         out = fn()
         return out, time.perf_counter() - t0
 
+    def plain(self, *args, **kwargs):               # the geometric limits alone, no slow-down check
+        return None
+
+    def lint_without(safety):
+        keep = Linter._slowdown
+        Linter._slowdown = plain
+        try:
+            return lint(safety)
+        finally:
+            Linter._slowdown = keep
+
     lint(walled)                                     # warm-up: imports, the bounds' constants
-    base = geo = math.inf
-    for _ in range(3):
+    base = geo = slow = math.inf
+    for _ in range(3):                               # alternating, the best of three each
         rb, s = timed(lambda: lint(stage))
         base = min(base, s)
-        rg, s = timed(lambda: lint(walled))
+        _, s = timed(lambda: lint_without(walled))
         geo = min(geo, s)
+        rs, s = timed(lambda: lint(walled))
+        slow = min(slow, s)
 
-    def alone():
+    def unscreened():
         n = 0
         for i in range(0, t.size, CHUNK):
             tt, qq = t[i:i + CHUNK], q[i:i + CHUNK]
             n += len(approach(qq, np.gradient(qq, tt, axis=0, edge_order=2), walled))
         return n
 
-    _, share = timed(alone)
+    _, exact = timed(unscreened)
     print(f"   {seconds:.0f} s at 500 Hz ({t.size} samples)")
     print(f"   lint under stage (baseline): {base:.2f} s ({len(rb.findings)} finding(s))")
-    print(f"   the same + two planes, a cone, a joint range: {geo:.2f} s (×{geo / base:.2f} of the baseline; "
-          f"{len(rg.findings)} finding(s))")
-    print(f"   of which the slow-down's margins, rates and braking alone: {share:.2f} s "
-          f"(×{share / base:.2f} of the baseline)")
+    print(f"   + two planes, a cone, a joint range, without the slow-down check: {geo:.2f} s (×{geo / base:.2f})")
+    print(f"   + the slow-down check: {slow:.2f} s (×{slow / base:.2f} of the baseline, ×{slow / geo:.2f} of the "
+          f"geometry alone; {len(rs.findings)} finding(s))")
+    print(f"   its exact rates on every sample, unscreened (what the screen saves): {exact:.2f} s "
+          f"(×{exact / base:.2f} of the baseline)")

@@ -421,3 +421,28 @@ def test_the_shows_advice_gives_the_cue_a_speed_that_clears_it(tmp_path):
     speed = f.change["Args.speed"]
     assert 0.5 < speed < 1.0
     assert "joint_range_slowdown" not in show_lint(f"speed:{speed:g}").kinds()
+
+
+def test_the_screen_never_clears_a_sample_the_exact_rates_flag():
+    """Random poses and joint speeds (up to π rad/s), planes through random points near the arm, a cone
+    and a joint range: every sample the exact rates flag (:func:`approach`) the screen kept."""
+    from breathless_kit.safety.approach import approach, screen
+
+    rng = np.random.default_rng(11)
+    q = rng.uniform(-np.pi, np.pi, (4000, 6))
+    qd = rng.uniform(-np.pi, np.pi, (4000, 6))
+    kept = flagged = 0
+    for k in range(4):
+        normal = rng.normal(size=3)
+        cfg = config(tcp=[0.0, 0.02, 0.12], planes=[
+            {"name": "a", "point": rng.uniform(-0.6, 0.6, 3).tolist(), "normal": normal.tolist(), "restrict": "tool_and_elbow"},
+            {"name": "b", "point": rng.uniform(-0.6, 0.6, 3).tolist(), "normal": (-normal).tolist(), "restrict": "tool"}],
+            tool_orientation={"axis": rng.normal(size=3).tolist(), "angle": float(rng.uniform(30, 150))},
+            joint_position=[[-360, 360]] * 3 + [[-120, 150]] + [[-360, 360]] * 2)
+        need = screen(q, qd, cfg)
+        hit = np.zeros(q.shape[0], dtype=bool)
+        for _, g, _, share in approach(q, qd, cfg):
+            hit |= share < 1.0 + MARGIN
+        assert not (hit & ~need).any()
+        kept, flagged = kept + need.sum(), flagged + hit.sum()
+    assert flagged > 1000 and kept < 4 * q.shape[0]          # the check means something both ways

@@ -43,14 +43,15 @@ def watched(q, tcp=(0.0, 0.0, 0.0)) -> dict:
     return {"tool": tool, "elbow": frames[1][:, :3, 3], "tool_axis": last[:, :3, 2]}
 
 
-def margins(q, config: SafetyConfig) -> list[tuple[GeometricLimit, np.ndarray]]:
+def margins(q, config: SafetyConfig, w: dict | None = None) -> list[tuple[GeometricLimit, np.ndarray]]:
     """Every geometric limit of ``config`` with its margin (N,) at ``q`` (N, 6): restricting planes
-    (tool; tool and elbow), the tool cone, the joint ranges narrower than ±2π."""
+    (tool; tool and elbow), the tool cone, the joint ranges narrower than ±2π. ``w``: the
+    :func:`watched` points of ``q``, when already at hand."""
     q = np.asarray(q, dtype=float).reshape(-1, 6)
     out = []
     planes = [p for p in config.planes if p.restrict in ("tool", "tool_and_elbow")]
     if planes or config.tool_cone is not None:
-        w = watched(q, config.tcp)
+        w = watched(q, config.tcp) if w is None else w
         for p in planes:
             for who in ("tool", "elbow") if p.restrict == "tool_and_elbow" else ("tool",):
                 beyond = (w[who] - np.asarray(p.point, dtype=float)) @ np.asarray(p.normal, dtype=float)

@@ -30,6 +30,7 @@ import numpy as np
 from ..arm.braking import braking_distance, braking_scale
 from ..arm.safety_config import SafetyConfig
 from ..arm.safety_geometry import margin_rates
+from ..arm.ur5e import JOINT_NAMES
 
 MARGIN = 0.05
 """How much faster (a share of speed) a motion the lint passes could go before the controller's
@@ -59,13 +60,44 @@ def approach(q, qd, config: SafetyConfig):
     return out
 
 
+def screen(q, qd, config: SafetyConfig, w: dict | None = None, scale: float = 1.0) -> np.ndarray:
+    """(N,) True where a sample may be slowed before a limit (:data:`MARGIN` faster, within ``scale``):
+    the exact rates (:func:`approach`) are needed only there. Bounds on the speed toward each limit
+    from the joint speeds alone: a watched point's ≤ Σ|q̇ᵢ|ρᵢ (ρᵢ its farthest distance from joint i's
+    axis, :func:`~.controller_limits.bounds`, the bounds the controller check screens with), the cone
+    angle's ≤ |ω| ≤ Σ|q̇ᵢ|, a joint's its own speed; the braking needs the margin (at hand from
+    ``w``, the :func:`~breathless_kit.arm.safety_geometry.watched` points, or computed)."""
+    from ..arm.safety_geometry import margins
+    from .controller_limits import bounds
+
+    q = np.asarray(q, dtype=float).reshape(-1, 6)
+    a = np.abs(np.asarray(qd, dtype=float).reshape(q.shape))
+    fastest = a.max(axis=1)
+    b = bounds(config.payload, tuple(config.tcp))
+    need = np.zeros(q.shape[0], dtype=bool)
+    for limit, g in margins(q, config, w):
+        if limit.kind == "plane":
+            v = a @ (b.tool if limit.point == "tool" else b.elbow)
+        elif limit.kind == "tool_orientation":
+            v = a.sum(axis=1)
+        else:
+            v = a[:, JOINT_NAMES.index(limit.name)]
+        need |= braking_scale(v, g, fastest) * scale < 1.0 + MARGIN
+    return need
+
+
 def need(q, qd, config: SafetyConfig, scale: float = 1.0) -> np.ndarray:
     """The stretch (N,) each sample needs so that the controller, :data:`MARGIN` faster, would not slow
-    it before a geometric limit (≤ 1: it passes); ``scale`` (< 1) plans inside that."""
-    k = np.zeros(np.asarray(q).shape[0])
-    for _, g, _, share in approach(q, qd, config):
+    it before a geometric limit (≤ 1: it passes); ``scale`` (< 1) plans inside that. Exact where
+    :func:`screen` cannot clear the sample."""
+    q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+    k = np.zeros(q.shape[0])
+    rows = np.flatnonzero(screen(q, qd, config, scale=scale))
+    if rows.size == 0:
+        return k
+    for _, g, _, share in approach(q[rows], qd[rows], config):
         with np.errstate(divide="ignore"):
-            k = np.maximum(k, np.where(g > 0, (1.0 + MARGIN) / (share * scale), 0.0))
+            k[rows] = np.maximum(k[rows], np.where(g > 0, (1.0 + MARGIN) / (share * scale), 0.0))
     return k
 
 
@@ -76,4 +108,4 @@ def detail(g, speed, share, w) -> tuple:
             float(braking_distance(speed, w)), float(w))
 
 
-__all__ = ["KINDS", "MARGIN", "approach", "detail", "has_geometry", "need"]
+__all__ = ["KINDS", "MARGIN", "approach", "detail", "has_geometry", "need", "screen"]

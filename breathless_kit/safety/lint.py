@@ -215,6 +215,7 @@ class Linter:
         self.tail_p = np.zeros((0, 3))
         self.run = None  # the reading still held: [global start, length, t_start, q]
         self._slow_tail = (np.zeros(0), np.zeros((0, 6)))   # the last samples, for the slow-down's speeds
+        self._slow_watch: dict = {}       # the watched points of the last sample (its verdict waits)
         self.slow_detail: dict = {}       # (span key, span start time) → the worst sample's numbers (:mod:`.approach`)
         self.q_min = np.full(6, np.inf)   # each joint's range over the whole trajectory (rad)
         self.q_max = np.full(6, -np.inf)
@@ -416,28 +417,36 @@ class Linter:
                 r = np.flatnonzero(value > limit)   # below: −q past −(min + 5°)
                 if r.size:
                     self.spans.add(("joint_range", JOINT_NAMES[j], (side,), limit), r + g0, value[r], t[r], t[r])
-        self._slowdown(t, q, g0)
+        self._slowdown(t, q, g0, w)
 
-    def _slowdown(self, t, q, g0, final=False):
+    def _slowdown(self, t, q, g0, watch=None, final=False):
         """The controller's slow-down before those limits (:mod:`.approach`): samples where a protective
         stop from the motion's speed (5 % faster) would not end short of a limit it heads for. Joint
         speeds are central differences, across chunks too: a chunk's last sample waits for the next
         chunk (the last three samples are carried over), the trajectory's last one for :meth:`finish`
         (``final``; its ends take the second-order one-sided difference). Samples already within the
-        limit's tolerance are its own finding."""
+        limit's tolerance are its own finding. ``watch``: the chunk's watched points (:meth:`_planes`'):
+        the samples a bound clears (:func:`.approach.screen`) need no exact rates."""
         from ..arm.safety_config import TOLERANCE
-        from .approach import KINDS, MARGIN, approach, detail
+        from .approach import KINDS, MARGIN, approach, detail, screen
 
         prev_t, prev_q = self._slow_tail
         te, qe = np.concatenate([prev_t, t]), np.concatenate([prev_q, q])
         h = prev_t.size
+        pending, here = self._slow_watch, watch or {}
+        ws = {k: np.concatenate([pending[k], here[k]]) if pending else here[k] for k in here} or pending
         self._slow_tail = te[-3:], qe[-3:]
+        self._slow_watch = {k: v[-1:] for k, v in here.items()}
         lo, hi = max(h - 1, 0), te.size if final else te.size - 1   # the last chunk's last sample, not this one's
         if hi <= lo:
             return
         qd = np.gradient(qe, te, axis=0, edge_order=2 if te.size >= 3 else 1)[lo:hi] if te.size >= 2 \
             else np.zeros((hi - lo, 6))
         t, q, g0 = te[lo:hi], qe[lo:hi], g0 - h + lo
+        cand = np.flatnonzero(screen(q, qd, self.safety, {k: v[:hi - lo] for k, v in ws.items()} or None))
+        if cand.size == 0:
+            return
+        t, q, qd, g0 = t[cand], q[cand], qd[cand], g0 + cand      # g0: now each candidate's global index
         w = np.abs(qd).max(axis=1)
         for limit, g, speed, share in approach(q, qd, self.safety):
             r = np.flatnonzero((share < 1.0 + MARGIN) & (g > TOLERANCE[limit.kind]))
@@ -457,9 +466,10 @@ class Linter:
                     continue
                 key = (KINDS[limit.kind], joint, links, 1.0)
                 rr = r[sel]
-                self.spans.add(key, rr + g0, ratio[sel], t[rr], t[rr])
-                self._slow_details(key, rr + g0, ratio[sel], [detail(g[rr[i]], speed[rr[i]], share[rr[i]], w[rr[i]])
-                                                              for i in _run_worst(rr, ratio[sel])])
+                idx = g0[rr]
+                self.spans.add(key, idx, ratio[sel], t[rr], t[rr])
+                self._slow_details(key, idx, ratio[sel], [detail(g[rr[i]], speed[rr[i]], share[rr[i]], w[rr[i]])
+                                                          for i in _run_worst(idx, ratio[sel])])
 
     def _slow_details(self, key, idx, ratio, worst):
         """Keep, per span of ``key`` (by its start time), the worst sample's numbers (:func:`.approach.detail`):

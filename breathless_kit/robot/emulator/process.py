@@ -84,7 +84,8 @@ class EmulatorHandle:
 
     def status(self) -> dict:
         """The emulator's state: time, q, qd, mode, runtime/robot/safety modes, damping,
-        counts of received commands by name (``received``), ``servoj_last`` …"""
+        counts of received commands by name (``received``), ``servoj_last``, ``slowed_periods`` (periods
+        the controller's own scaling, RTDE ``speed_scaling`` < 1, has slowed the arm since it started) …"""
         return self.request({"op": "status"})
 
     def events(self, kind: str | None = None, name: str | None = None) -> list[dict]:
