@@ -217,10 +217,6 @@ class ControllerCheck:
         self.margin = {k: getattr(self.limits, k) - share * (getattr(self.limits, k) - self.limits.margin(k))
                        for k in GENERAL_KINDS}
         self.joint_speed = np.asarray(self.limits.joint_speed, dtype=float) - share * TOLERANCE["joint_speed"]
-        from .approach import has_geometry
-
-        self.geometric = has_geometry(config)
-        """The configuration has planes, a tool cone or joint ranges: :meth:`stretch` slows before them too."""
         self.exact = 0          # samples that needed the exact pass (for the benchmark)
         self.screened = 0
         self.joint_speed_checked = np.ones(6, dtype=bool)
@@ -314,8 +310,8 @@ class ControllerCheck:
         of the stopping time ∝ 1/K; stopping distance ``v·DT/K + v·w/(2aK²)`` (its quadratic's
         root); power ≤ P/K (its gravity share ∝ 1/K, the rest faster); a torque's inertial share
         ∝ 1/K² over what gravity leaves of the rating (infinite when gravity alone takes it: a
-        ``holding_torque`` the retime refuses beforehand); the slow-down before a plane, the cone or a
-        joint range: its allowed share of speed ∝ K (:func:`.approach.need`)."""
+        ``holding_torque`` the retime refuses beforehand). (The slow-down before a plane, the cone or
+        a joint range, the last of :data:`STRETCH_CODES`, is the retime's: :func:`.approach.need`.)"""
         n = q.shape[0]
         need = np.zeros(n)
         code = np.zeros(n, dtype=np.int16)
@@ -324,13 +320,6 @@ class ControllerCheck:
         j = np.argmax(js, axis=1)
         need = js[np.arange(n), j]
         code = j.astype(np.int16)
-        if self.geometric:                 # the slow-down before planes, the cone, joint ranges (.approach)
-            from .approach import need as approach_need
-
-            k = approach_need(q, qd, self.config, scale)
-            better = k > need
-            need = np.where(better, k, need)
-            code = np.where(better, len(STRETCH_CODES) - 1, code).astype(np.int16)
         rows = np.flatnonzero(self.screen(qd, qdd))
         if rows.size == 0:
             return need, code

@@ -204,15 +204,21 @@ def _needs_block(q, dt, lims, stage, steps=None, controller=None, scale=PLAN):
             need[sl] = np.where(better, k, need[sl])
             code[sl] = np.where(better, c, code[sl])
     if controller is not None and n >= 3:   # the controller's limits, on central differences
+        from .approach import has_geometry, need as approach_need
+
         qd = np.gradient(q, dt, axis=0, edge_order=2)
         qdd = np.gradient(qd, dt, axis=0, edge_order=2)
-        k, c = controller.stretch(q, qd, qdd, scale)
-        for shift in (-2, -1, 0, 1, 2):            # charged to the samples of its stencil
-            lo, hi = max(shift, 0), n + min(shift, 0)
-            src = slice(lo - shift, hi - shift)
-            better = k[src] > need[lo:hi]
-            need[lo:hi] = np.where(better, k[src], need[lo:hi])
-            code[lo:hi] = np.where(better, c[src] + _CONTROLLER_CODE, code[lo:hi])
+        found = [controller.stretch(q, qd, qdd, scale)]
+        if has_geometry(controller.config):  # its slow-down before a plane, the cone, a joint range
+            k = approach_need(q, qd, controller.config, scale)
+            found.append((k, np.full(n, len(STRETCH_CODES) - 1, dtype=np.int16)))
+        for k, c in found:
+            for shift in (-2, -1, 0, 1, 2):        # charged to the samples of its stencil
+                lo, hi = max(shift, 0), n + min(shift, 0)
+                src = slice(lo - shift, hi - shift)
+                better = k[src] > need[lo:hi]
+                need[lo:hi] = np.where(better, k[src], need[lo:hi])
+                code[lo:hi] = np.where(better, c[src] + _CONTROLLER_CODE, code[lo:hi])
     return need, code
 
 
