@@ -324,7 +324,7 @@ def _slowdown_numbers(f, key, numbers):
     worst = numbers.get((key, f.worst[0])) if f.worst else None
     if worst is None:
         return dataclasses.replace(f, spans=spans)
-    ratio, speed, _, kit, *_ = worst
+    _, speed, _, kit, *_ = worst
     return dataclasses.replace(f, value=speed, limit=kit, spans=spans, detail=worst[1:])
 
 
