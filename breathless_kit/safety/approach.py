@@ -22,6 +22,9 @@ differences of the samples), the same margins and rates the emulator computes on
 toward the limit (m/s, or rad/s for the cone and a joint) against the most the room allows there
 (the controller's and the kit's, 5 % under it), the room and the braking distance. It falls with
 speed (a stretch ×k multiplies the allowed share by k exactly): retimable, unlike the limit itself.
+Most samples never need the exact rates: bounds from the joint speeds alone clear them first
+(:func:`screen`). The model is the kit's emulator's; a real controller's braking (UR's stopping
+tables) and its own slow-down law may begin earlier than this predicts.
 """
 from __future__ import annotations
 
