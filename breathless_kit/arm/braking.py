@@ -31,6 +31,16 @@ def stopping_time(w, dt: float = DT):
     return dt + w / PROTECTIVE_DECELERATION
 
 
+def stopping_time_scale(w, limit: float, dt: float = DT):
+    """The largest ``s ≥ 0`` with ``stopping_time(s·w) ≤ limit``: ``a·(limit − dt)/w`` (``inf`` at rest,
+    0 when the reaction alone takes the limit). Scalars or arrays."""
+    room = max(float(limit) - dt, 0.0) * PROTECTIVE_DECELERATION
+    if np.ndim(w) == 0:
+        return math.inf if w <= 0 else room / float(w)
+    with np.errstate(divide="ignore"):
+        return np.where(np.asarray(w) > 0, room / np.asarray(w, dtype=float), np.inf)
+
+
 def braking_distance(speed, w, dt: float = DT):
     """How far (m, or rad for an angle) a point closing at ``speed`` travels in a protective stop
     from a fastest joint speed ``w`` rad/s: ``speed·dt + speed·w/(2a)`` (scalars or arrays)."""
@@ -56,4 +66,4 @@ def braking_scale(speed, room, w, dt: float = DT):
     return np.where(speed <= 0, np.inf, np.where(room <= 0, 0.0, s))
 
 
-__all__ = ["braking_distance", "braking_scale", "stopping_time"]
+__all__ = ["braking_distance", "braking_scale", "stopping_time", "stopping_time_scale"]

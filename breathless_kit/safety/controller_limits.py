@@ -47,8 +47,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..arm import dynamics
-from ..arm.braking import braking_distance, braking_scale, stopping_time
-from ..arm.controller import DT, PROTECTIVE_DECELERATION
+from ..arm.braking import braking_distance, braking_scale, stopping_time, stopping_time_scale
+from ..arm.controller import DT
 from ..arm.safety_config import TOLERANCE, LimitSet, SafetyConfig
 from ..arm.ur5e import DH_A, DH_D, EFFORT_LIMIT, JOINT_NAMES
 
@@ -327,7 +327,6 @@ class ControllerCheck:
         qr, qdr, qddr = q[rows], qd[rows], qdd[rows]
         got = dynamics.measures(qr, qdr, qddr, self.config.payload, self.config.tcp)
         wmax = np.abs(qdr).max(axis=1)
-        brake = wmax / PROTECTIVE_DECELERATION
         v = np.maximum(got["tool"], got["elbow"])
         with np.errstate(divide="ignore"):              # the stretch 1/s that brings the stop within D
             k_dist = 1.0 / braking_scale(v, m["stopping_distance"], wmax)
@@ -339,7 +338,7 @@ class ControllerCheck:
             k_tau = np.where(room > 0, np.sqrt(inertial / np.maximum(room, 1e-12)), np.inf).max(axis=1)
         cand = np.stack([got["tool"] / m["tool_speed"], got["elbow"] / m["elbow_speed"],
                          got["momentum"] / m["momentum"], got["power"] / m["power"],
-                         brake / max(m["stopping_time"] - DT, 1e-9), k_dist, k_tau], axis=1)
+                         1.0 / stopping_time_scale(wmax, max(m["stopping_time"], DT + 1e-9)), k_dist, k_tau], axis=1)
         c = np.argmax(cand, axis=1)
         k = cand[np.arange(rows.size), c]
         better = k > need[rows]

@@ -85,7 +85,8 @@ class EmulatorHandle:
     def status(self) -> dict:
         """The emulator's state: time, q, qd, mode, runtime/robot/safety modes, damping,
         counts of received commands by name (``received``), ``servoj_last``, ``slowed_periods`` (periods
-        the controller's own scaling, RTDE ``speed_scaling`` < 1, has slowed the arm since it started) …"""
+        the controller's own scaling, RTDE ``speed_scaling`` < 1, has slowed the arm since it started)
+        and ``slowed_s`` (the timeline they cost, Σ (1 − speed_scaling)·dt) …"""
         return self.request({"op": "status"})
 
     def events(self, kind: str | None = None, name: str | None = None) -> list[dict]:

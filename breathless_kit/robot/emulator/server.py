@@ -318,6 +318,7 @@ class Emulator:
                 "int_offset": c.offset, "stalled": self.stalled, "sessions": len(self.sessions),
                 "received": dict(self.received), "servoj_last": self.servoj_last,
                 "overruns": self.overruns, "watchdog_hz": c.watchdog_hz, "slowed_periods": c.slowed_periods,
+                "slowed_s": round(c.slowed_s, 9),
                 "watchdog_gap_max_s": round(c.watchdog_gap(), 6), "input_int": list(c.in_int), "input_double": list(c.in_double),
             }
 

@@ -84,7 +84,7 @@ import time
 import numpy as np
 
 from ...arm import ur5e
-from ...arm.braking import braking_distance, braking_scale, stopping_time
+from ...arm.braking import braking_distance, braking_scale, stopping_time, stopping_time_scale
 from ...arm.controller import (  # the controller's facts have one home; the emulator's short names
     DT,
     PROGRAM_STOP_DECELERATION,
@@ -176,6 +176,7 @@ class Controller:
         self.reduced_input = False  # the configurable safety input wired to Reduced Mode (side channel)
         self.speed_scaling = 1.0    # < 1 while the stopping time/distance limits slow the arm
         self.slowed_periods = 0     # periods the controller's own scaling has slowed the arm (status())
+        self.slowed_s = 0.0         # the timeline those periods cost: Σ (1 − speed_scaling)·dt, s
         self.speed_slider = 1.0     # the pendant's speed slider (RTDE target_speed_fraction; RTDEIO setSpeedSlider)
         self.clock = clock or time.perf_counter   # the wall clock the safety checks measure against
         self._recent = [None] * (SAFETY_WINDOW + 1)       # (wall time, controller time, q) of the last periods
@@ -471,7 +472,7 @@ class Controller:
 
         lim = self.safety.limits(self.limit_set)
         w = float(np.abs(qd).max())
-        scale = min(1.0, PROTECTIVE_DECELERATION * max(lim.stopping_time - self.dt, 0.0) / w)
+        scale = min(1.0, stopping_time_scale(w, lim.stopping_time, self.dt))
         v = point_speed(self._watch(), qd)
         return max(min(scale, _braking_fit(v, lim.stopping_distance, w, self.dt)), 0.0)
 
@@ -547,6 +548,7 @@ class Controller:
         self.speed_scaling = scale
         if scale < 1.0:
             self.slowed_periods += 1
+            self.slowed_s += (1.0 - scale) * self.dt
         return slider * scale
 
     def _limiter(self, qd) -> float | None:
