@@ -14,7 +14,7 @@ decelerates in proportion, the fastest at
 :data:`~breathless_kit.arm.controller.PROTECTIVE_DECELERATION`, so the arm stops along its
 path and every point's speed falls linearly to zero. Stopping time from a sample is
 ``DT + max|q̇| / a``; a point moving at ``v`` travels ``v·DT + v·(time − DT)/2``. This is the kit's
-model of the arm's braking (the emulator brakes the same way); UR's published stopping
+model of the arm's braking (:mod:`breathless_kit.arm.braking`; the emulator brakes the same way); UR's published stopping
 tables (user manual, appendix) measure longer stops for full extension and payload, so a
 configured stopping limit close to the model's value leaves little margin — the check says
 which quantity binds.
@@ -47,7 +47,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..arm import dynamics
-from ..arm.controller import DT, PROTECTIVE_DECELERATION
+from ..arm.braking import braking_distance, braking_scale, stopping_time, stopping_time_scale
+from ..arm.controller import DT
 from ..arm.safety_config import TOLERANCE, LimitSet, SafetyConfig
 from ..arm.ur5e import DH_A, DH_D, EFFORT_LIMIT, JOINT_NAMES
 
@@ -60,8 +61,8 @@ GENERAL_KINDS = ("momentum", "power", "tool_speed", "elbow_speed", "stopping_tim
 def stopping(qd, speed) -> tuple[np.ndarray, np.ndarray]:
     """``(time (N,) s, distance (N,) m)`` of a protective stop from joint speeds ``qd`` (N, 6)
     for a point moving at ``speed`` (N,) m/s (see the module docstring)."""
-    brake = np.abs(np.asarray(qd, dtype=float)).max(axis=1) / PROTECTIVE_DECELERATION
-    return DT + brake, speed * DT + 0.5 * speed * brake
+    w = np.abs(np.asarray(qd, dtype=float)).max(axis=1)
+    return stopping_time(w), braking_distance(speed, w)
 
 
 def controller_quantities(t, q, config: SafetyConfig) -> dict:
@@ -255,11 +256,11 @@ class ControllerCheck:
         b = self.bounds
         tool = w @ b.tool
         elbow = w @ b.elbow
-        brake = w.max(axis=1) / PROTECTIVE_DECELERATION
+        fastest = w.max(axis=1)
         m = self.margin
         need = (tool > m["tool_speed"]) | (elbow > m["elbow_speed"]) | (w @ b.momentum > m["momentum"])
-        need |= DT + brake > m["stopping_time"]
-        need |= np.maximum(tool, elbow) * (DT + 0.5 * brake) > m["stopping_distance"]
+        need |= stopping_time(fastest) > m["stopping_time"]
+        need |= braking_distance(np.maximum(tool, elbow), fastest) > m["stopping_distance"]
         # |a_cⱼ| ≤ Σ_{i≤j} aᵢ ρᵢⱼ + 3 W_j Σ_{i≤j} wᵢ ρᵢⱼ besides gravity, per link j (N, 6)
         acc = a @ b.com + 3.0 * np.cumsum(w, axis=1) * (w @ b.com)
         tau = (acc * b.mass) @ b.com.T + b.gravity              # (N, 6): Gᵢ + Σ_{j≥i} mⱼ ρᵢⱼ |a_cⱼ|
@@ -307,7 +308,8 @@ class ControllerCheck:
         of the stopping time ∝ 1/K; stopping distance ``v·DT/K + v·w/(2aK²)`` (its quadratic's
         root); power ≤ P/K (its gravity share ∝ 1/K, the rest faster); a torque's inertial share
         ∝ 1/K² over what gravity leaves of the rating (infinite when gravity alone takes it: a
-        ``holding_torque`` the retime refuses beforehand)."""
+        ``holding_torque`` the retime refuses beforehand). (The slow-down before a plane, the cone or
+        a joint range, the last of :data:`STRETCH_CODES`, is the retime's: :func:`.approach.need`.)"""
         n = q.shape[0]
         need = np.zeros(n)
         code = np.zeros(n, dtype=np.int16)
@@ -323,11 +325,9 @@ class ControllerCheck:
         qr, qdr, qddr = q[rows], qd[rows], qdd[rows]
         got = dynamics.measures(qr, qdr, qddr, self.config.payload, self.config.tcp)
         wmax = np.abs(qdr).max(axis=1)
-        brake = wmax / PROTECTIVE_DECELERATION
         v = np.maximum(got["tool"], got["elbow"])
-        D = m["stopping_distance"]
-        a2 = v * brake / 2.0                              # D·K² − v·DT·K − v·w/(2a) = 0
-        k_dist = (v * DT + np.sqrt((v * DT) ** 2 + 4.0 * D * a2)) / (2.0 * D)
+        with np.errstate(divide="ignore"):              # the stretch 1/s that brings the stop within D
+            k_dist = 1.0 / braking_scale(v, m["stopping_distance"], wmax)
         z = np.zeros_like(qr)
         held = np.abs(dynamics.inverse_dynamics(qr, z, z, self.config.payload))
         inertial = np.abs(got["torque"] - dynamics.inverse_dynamics(qr, z, z, self.config.payload))
@@ -336,7 +336,7 @@ class ControllerCheck:
             k_tau = np.where(room > 0, np.sqrt(inertial / np.maximum(room, 1e-12)), np.inf).max(axis=1)
         cand = np.stack([got["tool"] / m["tool_speed"], got["elbow"] / m["elbow_speed"],
                          got["momentum"] / m["momentum"], got["power"] / m["power"],
-                         brake / max(m["stopping_time"] - DT, 1e-9), k_dist, k_tau], axis=1)
+                         1.0 / stopping_time_scale(wmax, max(m["stopping_time"], DT + 1e-9)), k_dist, k_tau], axis=1)
         c = np.argmax(cand, axis=1)
         k = cand[np.arange(rows.size), c]
         better = k > need[rows]
@@ -346,5 +346,6 @@ class ControllerCheck:
 
 
 STRETCH_CODES = tuple(f"joint speed {j}" for j in JOINT_NAMES) + (
-    "tool speed", "elbow speed", "momentum", "power", "stopping time", "stopping distance", "torque")
+    "tool speed", "elbow speed", "momentum", "power", "stopping time", "stopping distance", "torque",
+    "slow-down before a plane, the tool cone or a joint range")
 """The limits :meth:`ControllerCheck.stretch` names, in its code order."""

@@ -2,7 +2,8 @@
 
 When only speed checks fail (velocity, acceleration, jerk, TCP speed, and the controller's
 limits that fall with speed: joint, tool and elbow speed, momentum, power, stopping time and
-distance, torque beyond what gravity alone asks), two changes can fix it, and
+distance, torque beyond what gravity alone asks, the slow-down before a plane, the tool cone or a
+joint range), two changes can fix it, and
 :func:`fix_motif` writes the smaller (a controller limit names no one term: the stretch):
 
 - a uniform time stretch ×k: every freq ÷ k and decay ÷ k, duration × k
@@ -44,7 +45,8 @@ from .retime import RetimeRefused, refusals
 
 _ORDER = {"velocity": 1, "acceleration": 2, "jerk": 3, "tcp_speed": 1}
 _STRETCH_ORDER = {**_ORDER, "joint_speed": 1, "tool_speed": 1, "elbow_speed": 1, "momentum": 1, "power": 1,
-                  "stopping_time": 1, "stopping_distance": 2, "torque": 2}
+                  "stopping_time": 1, "stopping_distance": 2, "torque": 2,
+                  "plane_slowdown": 1, "orientation_slowdown": 1, "joint_range_slowdown": 1}
 """How each slowable quantity falls with a stretch ×k (≈ 1/kⁿ): the first guess of the search."""
 
 

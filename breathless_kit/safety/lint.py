@@ -33,7 +33,8 @@ and torque, each its limit less the controller's tolerance (:mod:`.controller_li
 central differences of the samples; a sample's verdict waits for the two samples after it),
 a torque that gravity alone asks (``holding_torque``: no speed fixes it), and, when the
 configuration has them, its safety planes (tool, elbow) and tool orientation cone — geometry:
-refused, never retimed. Consecutive
+refused, never retimed — and the controller's own slow-down before those (:mod:`.approach`:
+``plane_slowdown``, ``orientation_slowdown``, ``joint_range_slowdown``; retimed). Consecutive
 violating samples make one span; the spans of one check, joint (or link pair) and cause
 (the sinusoid term, key, path or cue behind them, :func:`.hints.causes`) make one
 finding, ordered root cause first, whose fix names a change the lint has verified on a
@@ -213,6 +214,9 @@ class Linter:
         self.tail_q = np.zeros((0, 6))
         self.tail_p = np.zeros((0, 3))
         self.run = None  # the reading still held: [global start, length, t_start, q]
+        self._slow_tail = (np.zeros(0), np.zeros((0, 6)))   # the last samples, for the slow-down's speeds
+        self._slow_watch: dict = {}       # the watched points of the last sample (its verdict waits)
+        self.slow_detail: dict = {}       # (span key, span start time) → the worst sample's numbers (:mod:`.approach`)
         self.q_min = np.full(6, np.inf)   # each joint's range over the whole trajectory (rad)
         self.q_max = np.full(6, -np.inf)
 
@@ -413,6 +417,76 @@ class Linter:
                 r = np.flatnonzero(value > limit)   # below: −q past −(min + 5°)
                 if r.size:
                     self.spans.add(("joint_range", JOINT_NAMES[j], (side,), limit), r + g0, value[r], t[r], t[r])
+        self._slowdown(t, q, g0, w)
+
+    def _slowdown(self, t, q, g0, watch=None, final=False):
+        """The controller's slow-down before those limits (:mod:`.approach`): samples where a protective
+        stop from the motion's speed (5 % faster) would not end short of a limit it heads for. Joint
+        speeds are central differences, across chunks too: a chunk's last sample waits for the next
+        chunk (the last three samples are carried over), the trajectory's last one for :meth:`finish`
+        (``final``; its ends take the second-order one-sided difference). Samples already within the
+        limit's tolerance are its own finding. ``watch``: the chunk's watched points (:meth:`_planes`'):
+        the samples a bound clears (:func:`.approach.screen`) need no exact rates."""
+        from ..arm.safety_config import TOLERANCE
+        from .approach import KINDS, MARGIN, approach, detail, screen
+
+        prev_t, prev_q = self._slow_tail
+        te, qe = np.concatenate([prev_t, t]), np.concatenate([prev_q, q])
+        h = prev_t.size
+        pending, here = self._slow_watch, watch or {}
+        ws = {k: np.concatenate([pending[k], here[k]]) if pending else here[k] for k in here} or pending
+        self._slow_tail = te[-3:], qe[-3:]
+        self._slow_watch = {k: v[-1:] for k, v in here.items()}
+        lo, hi = max(h - 1, 0), te.size if final else te.size - 1   # the last chunk's last sample, not this one's
+        if hi <= lo:
+            return
+        qd = np.gradient(qe, te, axis=0, edge_order=2 if te.size >= 3 else 1)[lo:hi] if te.size >= 2 \
+            else np.zeros((hi - lo, 6))
+        t, q, g0 = te[lo:hi], qe[lo:hi], g0 - h + lo
+        cand = np.flatnonzero(screen(q, qd, self.safety, {k: v[:hi - lo] for k, v in ws.items()} or None))
+        if cand.size == 0:
+            return
+        t, q, qd, g0 = t[cand], q[cand], qd[cand], g0 + cand      # g0: now each candidate's global index
+        w = np.abs(qd).max(axis=1)
+        for limit, g, speed, share in approach(q, qd, self.safety):
+            r = np.flatnonzero((share < 1.0 + MARGIN) & (g > TOLERANCE[limit.kind]))
+            if r.size == 0:
+                continue
+            ratio = (1.0 + MARGIN) / share[r]
+            if limit.kind == "joint_position":
+                lo, hi = self.safety.joint_position[JOINT_NAMES.index(limit.name)]
+                upper = hi - q[r, JOINT_NAMES.index(limit.name)] < q[r, JOINT_NAMES.index(limit.name)] - lo
+                groups = [(("above",), upper), (("below",), ~upper)]
+                joint = limit.name
+            else:
+                groups = [((limit.name, limit.point), np.ones(r.size, dtype=bool))]
+                joint = None
+            for links, sel in groups:
+                if not sel.any():
+                    continue
+                key = (KINDS[limit.kind], joint, links, 1.0)
+                rr = r[sel]
+                idx = g0[rr]
+                self.spans.add(key, idx, ratio[sel], t[rr], t[rr])
+                self._slow_details(key, idx, ratio[sel], [detail(g[rr[i]], speed[rr[i]], share[rr[i]], w[rr[i]])
+                                                          for i in _run_worst(idx, ratio[sel])])
+
+    def _slow_details(self, key, idx, ratio, worst):
+        """Keep, per span of ``key`` (by its start time), the worst sample's numbers (:func:`.approach.detail`):
+        ``worst`` are those of each run of consecutive ``idx``' worst sample."""
+        lst = self.spans.spans.get(key, [])
+        brk = np.flatnonzero(np.diff(idx) > 1) + 1
+        starts = np.concatenate([[0], brk])
+        top = np.maximum.reduceat(ratio, starts)
+        i = len(lst) - 1
+        for s, v, d in zip(starts[::-1], top[::-1], worst[::-1]):
+            while i >= 0 and lst[i][0] > idx[s]:
+                i -= 1
+            if i < 0 or lst[i][1] < idx[s]:
+                continue                 # a span beyond the memory cap
+            k = (key, lst[i][2])
+            if k not in self.slow_detail or self.slow_detail[k][0] < v:
+                self.slow_detail[k] = (float(v),) + d
 
     def _positions(self, t, q, g0):
         lim = self.profile.position
@@ -499,6 +573,8 @@ class Linter:
 
         if self.controller is not None and self.tail_t.size:   # the last samples' verdicts
             self._controller(self.tail_t, self.tail_q, self.n - self.tail_t.size, final=True)
+        if self._slow_tail[0].size:                             # the last sample's slow-down verdict
+            self._slowdown(np.zeros(0), np.zeros((0, 6)), self.n, final=True)
         dur = 0.0 if self.t_first is None else self.t_last - self.t_first
         report = Report(findings=[], source=self.source, profile=self.profile.name, samples=self.n,
                         duration=dur, omitted=self.spans.omitted,
@@ -536,6 +612,14 @@ def _column_range(q, rows: int = 100) -> tuple[np.ndarray, np.ndarray]:
         parts += [wide.min(axis=0).reshape(rows, k), wide.max(axis=0).reshape(rows, k)]
     both = np.concatenate(parts)
     return both.min(axis=0), both.max(axis=0)
+
+
+def _run_worst(idx, values):
+    """Index into ``idx`` of the largest of ``values`` in each run of consecutive indices (in order)."""
+    brk = np.flatnonzero(np.diff(idx) > 1) + 1
+    starts = np.concatenate([[0], brk])
+    ends = np.concatenate([brk, [idx.size]])
+    return [int(a + np.argmax(values[a:b])) for a, b in zip(starts, ends)]
 
 
 def _wide_difference(q, order: int, m: int) -> np.ndarray:

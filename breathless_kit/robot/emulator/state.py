@@ -84,6 +84,7 @@ import time
 import numpy as np
 
 from ...arm import ur5e
+from ...arm.braking import braking_distance, braking_scale, stopping_time, stopping_time_scale
 from ...arm.controller import (  # the controller's facts have one home; the emulator's short names
     DT,
     PROGRAM_STOP_DECELERATION,
@@ -174,6 +175,8 @@ class Controller:
         self.limit_set = "normal"   # the limit set in force: the reduced input or a trigger plane (_mode)
         self.reduced_input = False  # the configurable safety input wired to Reduced Mode (side channel)
         self.speed_scaling = 1.0    # < 1 while the stopping time/distance limits slow the arm
+        self.slowed_periods = 0     # periods the controller's own scaling has slowed the arm (status())
+        self.slowed_s = 0.0         # the timeline those periods cost: Σ (1 − speed_scaling)·dt, s
         self.speed_slider = 1.0     # the pendant's speed slider (RTDE target_speed_fraction; RTDEIO setSpeedSlider)
         self.clock = clock or time.perf_counter   # the wall clock the safety checks measure against
         self._recent = [None] * (SAFETY_WINDOW + 1)       # (wall time, controller time, q) of the last periods
@@ -469,7 +472,7 @@ class Controller:
 
         lim = self.safety.limits(self.limit_set)
         w = float(np.abs(qd).max())
-        scale = min(1.0, PROTECTIVE_DECELERATION * max(lim.stopping_time - self.dt, 0.0) / w)
+        scale = min(1.0, stopping_time_scale(w, lim.stopping_time, self.dt))
         v = point_speed(self._watch(), qd)
         return max(min(scale, _braking_fit(v, lim.stopping_distance, w, self.dt)), 0.0)
 
@@ -479,14 +482,15 @@ class Controller:
 
         w = float(np.abs(qd).max())
         v = point_speed(self._watch(), qd)
-        return self.dt + w / PROTECTIVE_DECELERATION, v * self.dt + v * w / (2 * PROTECTIVE_DECELERATION)
+        return stopping_time(w, self.dt), braking_distance(v, w, self.dt)
 
     def _approach_scale(self, qd) -> float | None:
         """The slow-down before the geometric limits (planes, tool cone, joint ranges): the largest
         ``s ≤ 1`` such that a protective stop from ``s·qd`` ends short of each limit the motion heads
         for (the braking model of :meth:`_stopping_scale`, with the margin's own rate along ``qd``).
         A limit the arm is within :data:`LIMIT_REACHED` of — or beyond — while its program still
-        drives it on: a protective stop naming the limit, and None."""
+        drives it on: a protective stop naming the limit, and None. The lint predicts this slow-down
+        on every sample (:mod:`breathless_kit.safety.approach`, the same margins, rates and braking)."""
         if not self._geometric or not np.any(qd):
             return 1.0
         from ...arm.safety_geometry import rates
@@ -542,6 +546,9 @@ class Controller:
         if scale is None:
             return None
         self.speed_scaling = scale
+        if scale < 1.0:
+            self.slowed_periods += 1
+            self.slowed_s += (1.0 - scale) * self.dt
         return slider * scale
 
     def _limiter(self, qd) -> float | None:
@@ -628,7 +635,7 @@ class Controller:
                                  f"{name} {value:.3g} {unit} above the {self.limit_set} limit {limit:g} {unit}")
                 return False
         over = np.abs(qd[0]) / np.asarray(lim.joint_speed)
-        if np.any(over > 1.0):
+        if np.any(over > 1.0 + 1e-9):      # (a joint held at the hardware's π rad/s measures π + rounding)
             j = int(np.argmax(over))
             self._limit_stop("joint_speed", abs(qd[0, j]), lim.joint_speed[j], "rad/s",
                              f"joint speed: {ur5e.JOINT_NAMES[j]} {math.degrees(abs(qd[0, j])):.1f} °/s above the "
@@ -761,14 +768,9 @@ class Controller:
 def _braking_fit(rate: float, room: float, w: float, dt: float) -> float:
     """The largest ``s`` in [0, 1] with ``s·rate·dt + s²·rate·w/(2a) ≤ room``: a point approaching at
     ``s·rate`` keeps going for one period, then slows in step with the fastest joint (``s·w`` rad/s,
-    braking at ``a`` = PROTECTIVE_DECELERATION) and stops within ``room``."""
-    if rate <= 0:
-        return 1.0
-    if room <= 0:
-        return 0.0
-    a, b = rate * w / (2 * PROTECTIVE_DECELERATION), rate * dt
-    root = 2 * room / (b + math.sqrt(b * b + 4 * a * room))     # (−b + √(b² + 4a·room)) / 2a, stable
-    return min(1.0, root)
+    braking at ``a`` = PROTECTIVE_DECELERATION) and stops within ``room`` — the kit's braking model,
+    :func:`breathless_kit.arm.braking.braking_scale` (the lint predicts this slow-down with it)."""
+    return min(1.0, braking_scale(rate, room, w, dt))
 
 
 class _Shifted:
