@@ -3,6 +3,7 @@ import fcntl
 import os
 import re
 import select
+import signal
 import subprocess
 import sys
 import termios
@@ -22,7 +23,7 @@ SHORT = ROOT / "media" / "show" / "short"
 class Terminal:
     """``breathless ARGS`` on the slave side of a pty (its controlling terminal); we type on the master."""
 
-    def __init__(self, args):
+    def __init__(self, args, sigint_inherited=False):
         self.master, slave = os.openpty()
         self.cooked = termios.tcgetattr(slave)[3] & (termios.ECHO | termios.ICANON)
         env = {**os.environ, "SDL_AUDIODRIVER": "dummy", "PYTHONPATH": str(ROOT), "TERM": "xterm"}
@@ -30,6 +31,9 @@ class Terminal:
         def own_terminal():
             os.setsid()
             fcntl.ioctl(0, termios.TIOCSCTTY, 0)
+            if sigint_inherited:   # what a supervisor or a blocking thread may hand down through exec
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+                signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
 
         self.proc = subprocess.Popen([sys.executable, "-m", "breathless_kit.cli", *args], stdin=slave, stdout=slave,
                                      stderr=slave, env=env, preexec_fn=own_terminal, close_fds=True)
@@ -71,9 +75,9 @@ class Terminal:
 def terminal(tmp_path):
     made = []
 
-    def start(*extra):
+    def start(*extra, **options):
         made.append(Terminal(["show", str(SHORT), "--robot", "sim", "--state", str(tmp_path / "state.json"),
-                              "--no-audio", *extra]))
+                              "--no-audio", *extra], **options))
         return made[-1]
 
     yield start
@@ -148,6 +152,21 @@ def test_osc_cue_then_ctrl_c_stops_the_show_and_gives_the_terminal_back(terminal
     t.expect("show stopped at cue 2", seconds=5, after=at)
     assert t.proc.wait(20) == 0
     assert termios.tcgetattr(t.master)[3] & (termios.ECHO | termios.ICANON) == t.cooked != 0   # echo, lines back
+    assert load_state(tmp_path / "state.json").phase == "stopped"
+
+
+def test_ctrl_c_stops_the_show_even_when_the_console_inherited_sigint_ignored_and_blocked(terminal, tmp_path):
+    """A parent may start the console with SIGINT ignored (a background job, a supervisor) or blocked
+    (spawned from a thread that blocks it — a pytest worker after a show's threads, in our own CI):
+    both pass through exec, and Ctrl-C on its terminal would do nothing. The console takes it back."""
+    t = terminal(sigint_inherited=True)
+    at = t.expect("[waiting] cue 1/7 Tap to begin")
+    status = Path(f"/proc/{t.proc.pid}/status").read_text()
+    blocked = int(re.search(r"SigBlk:\s*([0-9a-f]+)", status).group(1), 16)
+    assert not blocked & (1 << (signal.SIGINT - 1))                 # unblocked in the console's main thread
+    t.type("\x03")
+    at = t.expect("Ctrl-C: stopping the show", after=at)
+    assert t.proc.wait(20) == 0
     assert load_state(tmp_path / "state.json").phase == "stopped"
 
 

@@ -161,6 +161,7 @@ def run_console(runner, lines=None, out=None, display=None, keys=None) -> int:
     ``keys`` (default: standard input is a terminal) reads single keys instead of lines."""
     out = out or sys.stdout
     keys = (lines is None and sys.stdin.isatty()) if keys is None else keys
+    before_int = _ctrl_c_answers() if threading.current_thread() is threading.main_thread() else None
     lines = sys.stdin if lines is None else lines
     result = {}
     printing = threading.RLock()   # re-entrant: a signal may interrupt the main thread inside say()
@@ -250,10 +251,31 @@ def run_console(runner, lines=None, out=None, display=None, keys=None) -> int:
     finally:
         if in_main:
             signal.signal(signal.SIGTERM, before)
+            _ctrl_c_restore(before_int)
     if "error" in result:
         raise result["error"]
     say(final_line(result.get("state"), len(runner.show.plans)))
     return 128 + signal.SIGTERM if stopped_by == "SIGTERM" else 0
+
+
+def _ctrl_c_answers():
+    """Make Ctrl-C reach this (main) thread as KeyboardInterrupt, whatever the console inherited: a
+    parent may start it with SIGINT ignored (a shell's background job, a supervisor) or blocked (a
+    process spawned from a thread that blocks it — the show's own threads do, :mod:`.live`), and both
+    pass through exec. Returns what to restore."""
+    handler = signal.getsignal(signal.SIGINT)
+    if handler in (signal.SIG_IGN, signal.SIG_DFL, None):
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    blocked = signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    return handler, signal.SIGINT in blocked
+
+
+def _ctrl_c_restore(before):
+    handler, blocked = before
+    if handler in (signal.SIG_IGN, signal.SIG_DFL):
+        signal.signal(signal.SIGINT, handler)
+    if blocked:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
 
 
 def final_line(state, cues: int) -> str:
