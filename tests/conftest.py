@@ -4,6 +4,14 @@ import os
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
+# Ctrl-C and the stop button are tested as users press them (SIGINT to a console, a kernel's
+# interrupt): a suite started as a background job of a non-interactive shell inherits SIGINT
+# ignored (POSIX), which its subprocesses inherit too; give it back Python's handler.
+import signal as _signal
+
+if _signal.getsignal(_signal.SIGINT) in (_signal.SIG_IGN, None):
+    _signal.signal(_signal.SIGINT, _signal.default_int_handler)
+
 # Paths in the tests (``motifs/``, ``media/``) are relative to the repository root.
 from pathlib import Path as _Path
 
