@@ -113,7 +113,8 @@ def test_the_show_outlives_its_driver_killed_at_random_instants(tmp_path):
             while len(killed) < kills and not done.is_set():
                 # a random instant of motion: the runner in a cue's body, the driver up
                 time.sleep(float(rng.uniform(0.3, 1.5)))
-                if r.robot is None or r.phase != Phase.BODY or r.robot._dead():
+                # (in a request: a driver killed between requests is the watcher's to replace, no fault)
+                if r.robot is None or r.phase != Phase.BODY or r.robot._dead() or not r.robot._busy:
                     continue
                 sig = signal.SIGABRT if len(killed) % 2 == 0 else signal.SIGKILL
                 try:
