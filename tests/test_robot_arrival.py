@@ -148,17 +148,25 @@ def test_move_to_returns_when_the_slowed_arm_has_arrived_and_play_starts_from_th
     assert out.arrival_s > 0.05 and out.samples_sent == t.size
 
 
-def test_hold_while_move_to_waits_stops_the_arm_at_once(emu, robot, slider):
-    """Slider at 0.2: the transition's commands are all sent and move_to waits for the arm; HOLD
-    (request_stop, from another thread) brakes it where it is: move_to returns stopped early, the
-    arm at rest well short of the target, having gone no further than braking from its speed allows."""
+def waiting_move_to(emu, robot, slider, joint):
+    """From HOME with the slider at 0.2, ``move_to`` 1.5 rad further on ``joint`` in a thread, returned
+    once its commands are all sent and it waits for the arm: (target, its result box, the thread)."""
     robot.move_to(HOME)
     slider(0.2)
-    target = HOME + np.array([1.5, 0.0, 0.0, 0.0, 0.0, 0.0])
+    target = HOME.copy()
+    target[joint] += 1.5
     n0 = emu.status()["received"].get("servoJ", 0)
     box = {}
     mover = moving_to(robot, target, box)
     wait_for_the_wait(emu, n0, mover)
+    return target, box, mover
+
+
+def test_hold_while_move_to_waits_stops_the_arm_at_once(emu, robot, slider):
+    """Slider at 0.2: the transition's commands are all sent and move_to waits for the arm; HOLD
+    (request_stop, from another thread) brakes it where it is: move_to returns stopped early, the
+    arm at rest well short of the target, having gone no further than braking from its speed allows."""
+    target, box, mover = waiting_move_to(emu, robot, slider, joint=0)
     before = emu.status()
     v = float(np.abs(before["qd"]).max())
     assert v > 0.05 and abs(target[0] - before["q"][0]) > 0.2          # moving, far from the target
@@ -182,13 +190,7 @@ def test_hold_while_move_to_waits_stops_the_arm_at_once(emu, robot, slider):
 def test_a_protective_stop_while_waiting_is_the_typed_fault(emu, robot, slider):
     """A protective stop while move_to waits for the slowed arm: move_to raises ProtectiveStop (with
     what was streamed), not a timeout; recover() brings the controller back."""
-    robot.move_to(HOME)
-    slider(0.2)
-    target = HOME + np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.5])
-    n0 = emu.status()["received"].get("servoJ", 0)
-    box = {}
-    mover = moving_to(robot, target, box)
-    wait_for_the_wait(emu, n0, mover)
+    target, box, mover = waiting_move_to(emu, robot, slider, joint=5)
     emu.inject("protective_stop")
     mover.join(5.0)
     assert not mover.is_alive() and "stats" not in box
