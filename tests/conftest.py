@@ -80,3 +80,39 @@ def pytest_collection_modifyitems(config, items):
         for it in its:
             if next(it.iter_markers("xdist_group"), None) is None:
                 it.add_marker(_pytest.mark.xdist_group(group))
+
+
+# -- What the emulator saw, beside a failed robot test -----------------------------------------
+# A robot test that fails on a loaded CI machine is read from its report alone: when a test (or its
+# fixture) fails and holds an emulator (any fixture value that is an EmulatorHandle), the report
+# gets the emulator's last events other than the command log and RTDE's setup (its watchdog's stops with the
+# silence it measured, faults, program starts and stops) and its status; and of a robot fixture
+# value with a ``log``, that log's last lines (the driver's notes).
+EMULATOR_EVENTS_SHOWN = 40
+
+
+@_pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    if not report.failed:
+        return
+    from breathless_kit.robot.emulator.process import EmulatorHandle
+
+    values = getattr(item, "funcargs", {}) or {}
+    for name, value in values.items():
+        if isinstance(value, EmulatorHandle):
+            try:
+                events = [e for e in value.events() if e.get("kind") not in ("command", "rtde")]
+                status = value.status() if value.running() else {"running": False}
+            except Exception as e:  # noqa: BLE001 - a report must not fail on its appendix
+                report.sections.append((f"emulator {name}", f"(could not read it: {type(e).__name__}: {e})"))
+                continue
+            lines = [f"{e.get('t')} {e.get('kind')}/{e.get('name')} {str(e.get('args', {}))[:200]}"
+                     for e in events[-EMULATOR_EVENTS_SHOWN:]]
+            keep = {k: status.get(k) for k in ("time", "runtime_state", "safety_mode", "robot_mode",
+                                               "watchdog_gap_max_s", "overruns", "received") if k in status}
+            report.sections.append((f"emulator {name} ({value.host}) at {call.when}",
+                                    "\n".join(lines + [f"status: {keep}"])))
+        elif isinstance(getattr(value, "log", None), list) and value.log:
+            report.sections.append((f"{name}.log at {call.when}", "\n".join(map(str, value.log[-20:]))))

@@ -70,12 +70,16 @@ def test_control_moves_blocking_and_async(ready):
         assert c.moveJ(target.tolist(), 1.0, 2.0)
         elapsed = time.monotonic() - start
         assert expected - 0.01 <= elapsed < expected + 0.5  # blocking: returns on arrival, not before
-        np.testing.assert_allclose(r.getActualQ(), target, atol=1e-9)
+        # exactly there, as this second RTDE session reports it (its packages may trail the control
+        # interface's "done" by a few under load: the arm's arrival shows within them)
+        assert wait_until(lambda: np.abs(np.array(r.getActualQ()) - target).max() <= 1e-9, timeout=1.0), \
+            np.array(r.getActualQ()) - target
 
         assert c.moveJ(q0.tolist(), 1.0, 2.0, True)  # async: returns at once
         assert c.getAsyncOperationProgress() >= 0  # running
         assert wait_until(lambda: c.getAsyncOperationProgress() < 0, timeout=2.0)
-        np.testing.assert_allclose(r.getActualQ(), q0, atol=1e-9)
+        assert wait_until(lambda: np.abs(np.array(r.getActualQ()) - q0).max() <= 1e-9, timeout=1.0), \
+            np.array(r.getActualQ()) - q0
     moves = ready.events("command", "moveJ")[-2:]
     np.testing.assert_allclose(moves[0]["args"]["q"], target)
     assert [m["args"]["async"] for m in moves] == [0, 1] and moves[0]["args"]["speed"] == 1.0

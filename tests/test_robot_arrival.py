@@ -40,7 +40,8 @@ def robot(emu):
 @pytest.fixture
 def slider(emu, robot):
     """``set(f)``: the pendant's speed slider through RTDEIO (read back as RTDE target_speed_fraction);
-    afterwards back to 1.0, the controller recovered if stopped, the arm home."""
+    afterwards back to 1.0, the robot recovered from any fault left (one test's fault is not the
+    next one's), the arm home."""
     import rtde_io
 
     with receive(emu.host) as r:
@@ -55,7 +56,12 @@ def slider(emu, robot):
         finally:
             set_to(1.0)
             io.disconnect()
-            if emu.status()["safety_mode"] != 1:
+            try:
+                faulted = emu.status()["safety_mode"] != 1
+                robot.state()
+            except RobotFault:               # the driver reports a fault the test left (a stopped program)
+                faulted = True
+            if faulted:
                 robot.recover()
             robot.move_to(HOME)
 

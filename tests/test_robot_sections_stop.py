@@ -12,6 +12,7 @@ from breathless_kit.robot import connect
 from breathless_kit.robot.sim import SimRobot, hand_guiding
 
 AFTER = 0.3          # s of controller time before the stop is asked
+HOLD_WALL_S = 0.5    # wall-clock bound of a simulated robot's HOLD latency, as in test_robot_driver
 
 
 def _robot(where):
@@ -45,7 +46,11 @@ def test_a_stop_ends_a_tap_wait_teach_and_force_hold_at_once(where):
         end = r.state().timestamp
         assert ev is None and asked
         assert 0 <= end - asked[0] < 0.1, f"the tap wait ended {(end - asked[0]) * 1e3:.0f} ms after the stop"
-        assert r.hold_latency_s is not None and r.hold_latency_s < 0.1
+        # the wall-clock latency (request → the section's stop), as recorded: the simulation runs at
+        # ordinary priority, so a busy machine may leave it unscheduled for a while; the promise at
+        # the robot's own clock is the line above, and the UR backend's driver (real-time priority)
+        # is held to 0.1 s of wall clock in test_robot_sections_emulator
+        assert r.hold_latency_s is not None and 0 <= r.hold_latency_s < HOLD_WALL_S, r.hold_latency_s
         assert r.tap_trace[0][-1] <= end + 1e-9 and r.tap_trace[0][-1] - r.tap_trace[0][0] >= AFTER - 0.05
 
         # teach: the dancer guides the arm; the stop ends teach mode and keeps the recording so far
