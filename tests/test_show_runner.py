@@ -298,15 +298,30 @@ def test_a_kernel_interrupt_during_a_cue_stops_the_arm_and_says_stopped(short, t
 
     r = Runner(short, lambda: connect("sim", realtime=True, dancer=SimDancer(7)), tmp_path / "s.json",
                tmp_path / "l.jsonl", durable=False)
+    from breathless_kit.show.runner import Phase
+
     cue = next(p.cue.index for p in short.plans if p.cue.kind == "motif")
-    threading.Timer(2.5, _thread.interrupt_main).start()       # Jupyter's stop button, mid-cue
+    pressed = []
+
+    def press_stop_mid_body():
+        """Jupyter's stop button, once the cue's body has played a second (however long the driver
+        process took to start on a busy machine)."""
+        end = time.monotonic() + 60
+        while not (r.phase == Phase.BODY and r.state.position > 1.0) and time.monotonic() < end:
+            time.sleep(0.01)
+        pressed.append(r.phase)
+        _thread.interrupt_main()
+
+    threading.Thread(target=press_stop_mid_body, daemon=True).start()
     try:
         with pytest.raises(KeyboardInterrupt):
             r.play_cue(cue)
+        assert pressed == [Phase.BODY]
         assert r.state.phase == "stopped" and r.status()["phase"] == "stopped"
         assert load_state(tmp_path / "s.json").phase == "stopped"          # what the display reads too
         assert np.abs(r.robot.state().qd).max() < 1e-3
         log = read_log(tmp_path / "l.jsonl")
         assert [e["event"] for e in log][-2:] == ["interrupted", "show_end"] and log[-1]["phase"] == "stopped"
     finally:
-        r.robot.close()
+        if r.robot is not None:                # None: the interrupt came before the robot was up
+            r.robot.close()

@@ -314,9 +314,11 @@ class URRobot(URRecovery, Robot):
         if self.r.isProtectiveStopped():
             raise ProtectiveStop(f"{self.host}: the robot is in protective stop; call robot.recover()")
         if not self.c.isProgramRunning() and not self._stopping:
+            fed = (f"; the longest silence this client's feeder saw: {self.feed_gap_max_s * 1e3:.0f} ms of the "
+                   f"watchdog's {1e3 / self.watchdog:.0f}") if self.watchdog else ""
             raise ProgramStopped(f"{self.host}: the controller stopped the control program (runtime state "
                                  f"{self.r.getRuntimeState()}: its watchdog, or a stop on the pendant or the "
-                                 "dashboard); the arm braked to rest; call robot.recover()")
+                                 f"dashboard){fed}; the arm braked to rest; call robot.recover()")
 
     def _diagnose(self, what: str):
         """A command was refused: raise the fault behind it (fresh data first)."""
@@ -455,6 +457,11 @@ class URRobot(URRecovery, Robot):
         except RobotFault as e:
             self._forget_motion()
             e.stats = self._finish(stats, sent[:k], stamps[:k], err)
+            e.stats.profile_ms = period_profile(stamps[:k], marks[:k], extra[:k], fed=fed[:k])
+            if isinstance(e, ProgramStopped) and k:     # the watchdog's silence may be this stream's own
+                longest = max(e.stats.period_ms["max"], (clock() - stamps[k - 1]) * 1e3)   # the last one: to now
+                e.message = f"{e.message} (this stream's longest period: {longest:.0f} ms, {k} samples sent)"
+                e.args = (e.message,)
             raise
         except BaseException as e:  # the owner went away or interrupted: a stop continues what was sent
             if not isinstance(e, GovernorFault):
