@@ -84,6 +84,7 @@ import numpy as np
 
 from ..arm.controller import (  # noqa: F401 - the robot layer's names for the controller's facts
     DT,
+    PROTECTIVE_DECELERATION,
     RATE,
     ROBOT_MODE_RUNNING,
     SAFETY_MODE_EMERGENCY_STOP,
@@ -721,8 +722,6 @@ def servo_stop_rate(speed: float, watchdog_hz: float) -> float:
     period — servoStop blocks the control interface until the arm is at rest and nothing feeds the
     watchdog meanwhile — at most :data:`~breathless_kit.arm.controller.PROTECTIVE_DECELERATION`, the
     arm's own hardest. ``watchdog_hz`` 0: no watchdog, the gentle rate."""
-    from ..arm.controller import PROTECTIVE_DECELERATION
-
     if not watchdog_hz:
         return SERVO_STOP_DECELERATION
     return float(min(max(SERVO_STOP_DECELERATION, float(speed) * 2 * watchdog_hz), PROTECTIVE_DECELERATION))

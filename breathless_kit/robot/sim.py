@@ -44,6 +44,7 @@ import time
 import numpy as np
 
 from ..arm import ur5e
+from ..arm.controller import WATCHDOG_HZ
 from ..core.errors import UserError
 from .base import (
     DT,
@@ -65,6 +66,7 @@ from .base import (
     stop_requested,
     wall_sleep_until,
 )
+from .emulator.motion import decelerate, servo_time_constant, servo_velocity
 from .tap import TRACE_S, ForceTrace, TapDetector, bump_profile, push_profile
 
 FAULT_KINDS = ("protective_stop", "emergency_stop", "disconnect", "timeout", "driver_crash")
@@ -78,8 +80,6 @@ COMPLIANCE = np.array([[0, 4, 0], [0, 0, -4], [3, 0, 0], [0, 0, 0], [0, 0, 0], [
 
 def servo_tau(lookahead: float, gain: float) -> float:
     """Time constant (s) of the servoJ error pull: the emulator's own law (lookahead · 300 / gain)."""
-    from .emulator.motion import servo_time_constant
-
     return servo_time_constant(lookahead, gain)
 
 
@@ -102,9 +102,10 @@ def servo_filter(q_cmd: np.ndarray, q0: np.ndarray, cmd0: np.ndarray, tau: float
 def servo_slowed(q_cmd: np.ndarray, q0: np.ndarray, cmd0: np.ndarray, tau: float, factor: float,
                  dt: float = DT) -> np.ndarray:
     """The servoJ law with the pendant's speed slider at ``factor`` < 1, as the controller emulator runs
-    it: per step ``q̇[k] = factor · clip((u[k] − u[k−1]) / dt + (u[k−1] − q[k−1]) / τ, ±π)``. The arm
-    falls behind its commands (the pull makes up part of the slowing) and catches up when they stop.
-    The clip leaves no closed form: a loop (only a rehearsal with the slider down runs it).
+    it (its :func:`~.emulator.motion.servo_velocity`, clipped, then slowed): per step
+    ``q̇[k] = factor · clip((u[k] − u[k−1]) / dt + (u[k−1] − q[k−1]) / τ, ±π)``. The arm falls
+    behind its commands (the pull makes up part of the slowing) and catches up when they stop. The clip
+    leaves no closed form: a loop (only a rehearsal with the slider down runs it).
 
     Same arguments as :func:`servo_filter`; returns q : (N, 6) rad."""
     q_cmd = np.asarray(q_cmd, dtype=float)
@@ -113,7 +114,7 @@ def servo_slowed(q_cmd: np.ndarray, q0: np.ndarray, cmd0: np.ndarray, tau: float
     vmax = np.asarray(ur5e.VELOCITY_LIMIT)
     for k in range(len(q_cmd)):
         u = q_cmd[k]
-        q = q + dt * factor * np.clip((u - u_prev) / dt + (u_prev - q) / tau, -vmax, vmax)
+        q = q + dt * factor * np.clip(servo_velocity(q, u_prev, (u - u_prev) / dt, tau), -vmax, vmax)
         out[k] = q
         u_prev = u
     return out
@@ -476,9 +477,6 @@ class SimRobot(Robot):
     def _brake(self):
         """servoStop on an arm still moving: it decelerates where it is (every joint in proportion, at
         :func:`~.base.servo_stop_rate`, as the UR backend asks) and holds there."""
-        from ..arm.controller import WATCHDOG_HZ
-        from .emulator.motion import decelerate
-
         rate = servo_stop_rate(float(np.abs(self.qd).max()), WATCHDOG_HZ)
         q, qd, path = self.q.copy(), self.qd.copy(), []
         while np.any(qd):
