@@ -17,7 +17,7 @@ import pytest
 from breathless_kit.arm.controller import DT
 from breathless_kit.core.errors import UserError
 from breathless_kit.core.files import atomic_write_text, private_folder
-from breathless_kit.show.display import MAX_CONNECTIONS, CueDisplay
+from breathless_kit.show.display import MAX_CONNECTIONS, MAX_HEAD, READ_TIMEOUT_S, WORKERS, CueDisplay
 from breathless_kit.show.state import ShowLog, ShowState, save_state
 from panel_support import Panel
 
@@ -38,7 +38,7 @@ print("closed", flush=True)
 
 CROWD = r"""
 import selectors, socket, sys, time
-port, n = int(sys.argv[1]), int(sys.argv[2])
+port, n, first = int(sys.argv[1]), int(sys.argv[2]), sys.argv[4].encode()
 sel = selectors.DefaultSelector()
 opened = 0
 def connect():
@@ -46,19 +46,29 @@ def connect():
     s = socket.socket()
     s.setblocking(False)
     s.connect_ex(("127.0.0.1", port))
-    sel.register(s, selectors.EVENT_READ)
+    sel.register(s, selectors.EVENT_WRITE if first else selectors.EVENT_READ)
     opened += 1
 for _ in range(n):
     connect()
 print("ready", opened, flush=True)
 end = time.monotonic() + float(sys.argv[3])
 while time.monotonic() < end:                  # idle, and back at once whenever the server closes one
-    for key, _ in sel.select(0.05):
+    for key, mask in sel.select(0.05):
+        if mask & selectors.EVENT_WRITE:       # connected: a request begun, never ended
+            try:
+                key.fileobj.send(first)
+                sel.modify(key.fileobj, selectors.EVENT_READ)
+                continue
+            except OSError:
+                pass
         sel.unregister(key.fileobj)
         key.fileobj.close()
         connect()
 print("opened", opened, flush=True)
 """
+CROWDS = {"silent": "", "dribbling": "GET / HTTP/1.1\r\n"}
+"""A crowd that says nothing (the kernel keeps it: TCP_DEFER_ACCEPT) and one whose requests never end
+(the waiting room turns it over)."""
 
 
 def nobody(cmd):
@@ -90,7 +100,8 @@ def wait_for(cond, seconds):
     return False
 
 
-def test_1100_idle_connections_under_ulimit_1024_leave_hold_answering_and_the_cue_ends_by_its_ramp(tmp_path):
+@pytest.mark.parametrize("kind", CROWDS)
+def test_1100_idle_connections_under_ulimit_1024_leave_hold_answering_and_the_cue_ends_by_its_ramp(tmp_path, kind):
     env = {**os.environ, "PYTHONPATH": str(ROOT), "CI": ""}
     show = subprocess.Popen([sys.executable, "-c", SHOW, str(SHORT), str(tmp_path / "state.json")], env=env,
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
@@ -104,7 +115,7 @@ def test_1100_idle_connections_under_ulimit_1024_leave_hold_answering_and_the_cu
             return json.loads(get(url + "state").read())
 
         assert wait_for(lambda: state()["phase"] == "body", 20)
-        crowd = subprocess.Popen(nobody(["/usr/bin/python3", "-I", "-c", CROWD, str(port), "1100", "20"]),
+        crowd = subprocess.Popen(nobody(["/usr/bin/python3", "-I", "-c", CROWD, str(port), "1100", "20", CROWDS[kind]]),
                                  stdout=subprocess.PIPE, text=True)
         assert crowd.stdout.readline().split() == ["ready", "1100"]
         time.sleep(1.0)
@@ -188,13 +199,85 @@ def test_the_push_stream_sends_each_change_at_once():
             data += s.recv(4096)
         assert time.monotonic() - t0 < 0.5 and b'"phase": "held"' in data
         s.close()
-        # at most MAX_CONNECTIONS open: the oldest silent one makes room, the new one is served
-        crowd = [socket.create_connection(("127.0.0.1", d.port)) for _ in range(MAX_CONNECTIONS + 20)]
-        time.sleep(0.3)
-        assert json.loads(get(d.url + "state").read())["n"] == 1
-        assert d.evicted >= 20
+
+
+def dribbler(port, first=b"GET /state HTTP/1.1\r\n"):
+    s = socket.create_connection(("127.0.0.1", port), timeout=5)
+    s.sendall(first)
+    return s
+
+
+def closed_by_server(s, seconds):
+    """The server closed ``s`` within ``seconds`` (it reads b"" or a reset), answering at most an error."""
+    s.settimeout(seconds)
+    try:
+        while s.recv(4096):
+            pass
+    except TimeoutError:
+        return False
+    except OSError:
+        pass
+    return True
+
+
+def test_the_waiting_room_holds_at_most_max_connections_and_the_oldest_makes_room():
+    with CueDisplay(lambda: {"n": 1}) as d:
+        crowd = [dribbler(d.port) for _ in range(MAX_CONNECTIONS + 20)]      # heads begun, never ended
+        t0 = time.monotonic()
+        while d.evicted < 20 and time.monotonic() - t0 < 5:
+            time.sleep(0.01)
+        assert d.evicted == 20, d.evicted
+        assert [closed_by_server(c, 0.5) for c in crowd[:20]] == [True] * 20    # the oldest twenty
+        assert json.loads(get(d.url + "state").read())["n"] == 1                # evicts one more
+        assert d.evicted == 21 and closed_by_server(crowd[20], 0.5)
         for c in crowd:
             c.close()
+
+
+def test_dribbling_connections_hold_no_worker_and_are_closed_by_the_deadline_from_their_arrival():
+    """Per-read timeouts let a byte every second hold a worker for ever; here each request has
+    READ_TIMEOUT_S from its arrival to be whole, and none holds a worker while it dribbles."""
+    with CueDisplay(lambda: {"n": 1}) as d:
+        slow = [dribbler(d.port) for _ in range(2 * WORKERS)]
+        t0 = time.monotonic()
+        took, ended = [], {}
+        while len(ended) < len(slow) and time.monotonic() - t0 < READ_TIMEOUT_S + 3:
+            for k, c in enumerate(slow):
+                if k not in ended:
+                    try:
+                        c.sendall(b"X")
+                    except OSError:
+                        ended[k] = time.monotonic() - t0
+            t = time.monotonic()
+            assert json.loads(get(d.url + "state").read())["n"] == 1
+            took.append(time.monotonic() - t)
+            time.sleep(0.2)
+        assert len(ended) == len(slow), f"still open after {READ_TIMEOUT_S + 3} s: {len(slow) - len(ended)}"
+        assert all(READ_TIMEOUT_S - 0.1 < e < READ_TIMEOUT_S + 2.0 for e in ended.values()), ended
+        assert max(took) < 1.0, took      # blocked workers would hold each GET until a dribbler's end
+
+
+def test_a_request_whose_body_comes_later_is_answered_and_an_endless_head_is_refused():
+    got = []
+    with CueDisplay(lambda: {"n": 1}, command=lambda n, a: got.append(n) or {"said": n}) as d:
+        body = json.dumps({"name": "hold"}).encode()
+        s = dribbler(d.port, (f"POST /command HTTP/1.1\r\nHost: 127.0.0.1:{d.port}\r\n"
+                              f"X-Breathless-Token: {d.token}\r\nContent-Type: application/json\r\n"
+                              f"Content-Length: {len(body)}\r\n\r\n").encode())
+        time.sleep(0.3)
+        assert got == []                                     # the head alone: the room waits for the body
+        s.sendall(body)
+        reply = b""
+        while b"said" not in reply:
+            more = s.recv(4096)
+            assert more, reply
+            reply += more
+        assert reply.startswith(b"HTTP/1.0 200") and got == ["hold"]
+        s.close()
+        s = dribbler(d.port, b"GET /state HTTP/1.1\r\n" + b"X-Padding: " + b"x" * (MAX_HEAD + 10))
+        s.settimeout(5)
+        assert s.recv(4096).startswith(b"HTTP/1.1 431") and closed_by_server(s, 2)
+        assert json.loads(get(d.url + "state").read())["n"] == 1
 
 
 def test_state_folder_0700_files_0600_and_no_fixed_tmp_name_is_followed(tmp_path):

@@ -39,6 +39,7 @@ given a LAN address (``--display-host``); port 0 picks a free port (see
 from __future__ import annotations
 
 import importlib.util
+import io
 import json
 import os
 import queue
@@ -54,11 +55,21 @@ POLL_MS = 250
 WORKERS = 4
 """Worker threads answering requests (fixed: a crowd of connections never makes more)."""
 MAX_CONNECTIONS = 64
-"""Open connections at most (waiting, answered and streams); the oldest silent one makes room."""
+"""Open connections at most (in the waiting room, answered and streams); the oldest in the room makes room."""
+BACKLOG = 4096
+"""Connections the kernel holds, handshake done, until the server takes them (no descriptor of ours;
+the system's ``net.core.somaxconn`` caps it). Deep enough for a crowd: a client's request waits there
+and is answered the moment it is taken, however fast the crowd reconnects."""
 MAX_STREAMS = 16
 """Streams at most (``/ws`` panels, ``/events`` listeners): they never use up the room of the rest."""
 READ_TIMEOUT_S = 2.0
-"""A connection has this long to send its request (and each read of it)."""
+"""A connection has this long to send its whole request (from when it reaches the server), and a
+worker this long for each write of the answer."""
+MAX_HEAD = 16384
+"""A request's head (line and headers) at most (bytes); a longer one is answered 431 and closed."""
+MAX_BODY = 4096
+"""A request's body at most (bytes): a command is a few bytes of JSON."""
+MAX_REQUEST = MAX_HEAD + MAX_BODY
 PUSH_S = 0.05
 """The push thread looks at the status this often (s), and at once after a command."""
 KEEPALIVE_S = 10.0
@@ -279,15 +290,21 @@ class _Pushed(Exception):
 class CueDisplay:
     """Serve the display for ``status`` (a zero-argument callable returning the status dict).
 
-    A bounded server: one acceptor thread watches the listening socket and the connections
-    that have not yet sent their request (at most :data:`MAX_CONNECTIONS` open; when full,
-    the oldest of those is closed, so idle or slow connections cannot lock the operator
-    out); a connection whose request head has arrived goes to one of :data:`WORKERS` fixed
-    worker threads (per-read timeout :data:`READ_TIMEOUT_S`, one request per connection); an
-    ``/events`` stream goes to the one push thread, which writes the status to every panel
-    when it changes (at most :data:`MAX_STREAMS`; a stream that does not read is dropped).
-    Running out of descriptors (EMFILE) only delays new connections: the panel's stream, the
-    console, OSC and the kernel's interrupt need none to HOLD.
+    A bounded server. The kernel hands over a connection once its first bytes have come
+    (``TCP_DEFER_ACCEPT``, :data:`READ_TIMEOUT_S`; one that says nothing waits in the kernel,
+    costing us no descriptor), in arrival order, up to :data:`BACKLOG` queued. One acceptor
+    thread keeps a waiting room of the connections whose request is not yet whole, reading
+    them without blocking: a request is whole (head ≤ :data:`MAX_HEAD`, body ≤ :data:`MAX_BODY`)
+    within :data:`READ_TIMEOUT_S` of its arrival or it is closed. At most
+    :data:`MAX_CONNECTIONS` are open; when full, the oldest in the room is closed, so idle,
+    slow or dribbling connections cannot lock the operator out, however fast they come back:
+    a request that came whole (as a browser's does) never waits in the room. A whole request
+    goes to one of :data:`WORKERS` fixed worker threads (one request per connection; a slow
+    client can hold a worker only while it fails to read the answer); an ``/events`` stream
+    goes to the one push thread, which writes the status to every panel when it changes (at
+    most :data:`MAX_STREAMS`; a stream that does not read is dropped). Running out of
+    descriptors (EMFILE) only delays new connections: the panel's stream, the console, OSC
+    and the kernel's interrupt need none to HOLD.
     """
 
     def __init__(self, status, host: str = "127.0.0.1", port: int = 0, command=None, allowed_hosts=()):
@@ -305,14 +322,16 @@ class CueDisplay:
             h.strip().lower() for h in os.environ.get("BREATHLESS_ALLOWED_HOSTS", "").split(",") if h.strip()}
         try:
             family = socket.AF_INET6 if ":" in host else socket.AF_INET
-            self.sock = socket.create_server((host, int(port)), family=family, backlog=256, reuse_port=False)
+            self.sock = socket.create_server((host, int(port)), family=family, backlog=BACKLOG, reuse_port=False)
         except (OSError, OverflowError, ValueError) as e:
             raise UserError(f"cue display on {host}:{port}: cannot listen there ({e}); give another --display "
                             "PORT (0 picks a free one) or an address of this machine for --display-host") from None
+        if hasattr(socket, "TCP_DEFER_ACCEPT"):        # Linux: a connection reaches us with its request
+            self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_DEFER_ACCEPT, int(READ_TIMEOUT_S))
         self.sock.setblocking(False)
         self._sel = selectors.DefaultSelector()
         self._sel.register(self.sock, selectors.EVENT_READ, None)
-        self._pending: dict = {}        # connection → accepted at (monotonic), waiting for its request
+        self._pending: dict = {}        # the waiting room: connection → (arrived at (monotonic), its bytes so far)
         self._jobs: queue.Queue = queue.Queue()
         self._busy = 0
         self._streams: dict = {}        # connection → "sse" | "ws"
@@ -407,35 +426,78 @@ class CueDisplay:
                                 time.sleep(0.01)
                             break
                         self._admit(conn)
-                else:
-                    conn = key.fileobj
-                    if conn not in self._pending:   # dropped earlier in this round (made room for a newer one)
-                        continue
-                    self._sel.unregister(conn)
-                    self._pending.pop(conn, None)
-                    with self._lock:
-                        self._busy += 1
-                    self._jobs.put(conn)
+                elif key.fileobj in self._pending:   # (not if dropped earlier in this round to make room)
+                    self._gather(key.fileobj)
             now = time.monotonic()
-            for conn, at in list(self._pending.items()):
+            for conn, (at, _) in list(self._pending.items()):
                 if now - at > READ_TIMEOUT_S:
                     self._drop(conn)
 
     def _admit(self, conn):
+        """A new connection: into the waiting room (full: the oldest there makes room), its request
+        read as far as it has come — all of it already there (as TCP_DEFER_ACCEPT brings them) → to work."""
         import selectors
 
         with self._lock:
-            open_now = len(self._pending) + self._busy + len(self._streams)
-        if open_now >= MAX_CONNECTIONS and self._pending:
-            self._drop(next(iter(self._pending)))      # the oldest silent one makes room
-            self.evicted += 1
-        elif open_now >= MAX_CONNECTIONS:
+            full = len(self._pending) + self._busy + len(self._streams) >= MAX_CONNECTIONS
+        if full and not self._make_room():
             conn.close()
             self.evicted += 1
             return
         conn.setblocking(False)
-        self._pending[conn] = time.monotonic()
+        self._pending[conn] = (time.monotonic(), b"")
         self._sel.register(conn, selectors.EVENT_READ, None)
+        self._gather(conn)
+
+    def _make_room(self) -> bool:
+        """Close the oldest connection in the waiting room (one whose request has come whole meanwhile goes
+        to work instead, and the next is looked at). False when the room is empty (every place is a
+        request being answered or a stream)."""
+        while self._pending:
+            oldest = next(iter(self._pending))
+            then = self._gather(oldest)
+            if then == "waiting":
+                self._drop(oldest)
+                self.evicted += 1
+            if then != "work":
+                return True
+        return False
+
+    def _gather(self, conn) -> str:
+        """Read what has come of ``conn``'s request (never blocking): "work" (whole: handed to a worker),
+        "waiting" (still in the room) or "gone" (closed: it hung up, or its request is too large)."""
+        at, got = self._pending[conn]
+        try:
+            more = conn.recv(MAX_REQUEST + 1 - len(got))
+        except BlockingIOError:
+            return "waiting"
+        except OSError:
+            more = b""
+        if not more:
+            self._drop(conn)
+            return "gone"
+        got += more
+        size = _request_size(got)
+        if size is None and len(got) <= MAX_HEAD:
+            self._pending[conn] = (at, got)
+            return "waiting"
+        if size is None or size[0] > MAX_HEAD:
+            try:
+                conn.send(b"HTTP/1.1 431 Request Header Fields Too Large\r\nConnection: close\r\n"
+                          b"Content-Length: 0\r\n\r\n")
+            except OSError:
+                pass
+            self._drop(conn)
+            return "gone"
+        if len(got) < size[1]:
+            self._pending[conn] = (at, got)
+            return "waiting"
+        self._sel.unregister(conn)
+        del self._pending[conn]
+        with self._lock:
+            self._busy += 1
+        self._jobs.put((conn, got))
+        return "work"
 
     def _drop(self, conn):
         self._pending.pop(conn, None)
@@ -447,14 +509,15 @@ class CueDisplay:
 
     def _work(self):
         while True:
-            conn = self._jobs.get()
-            if conn is None:
+            job = self._jobs.get()
+            if job is None:
                 return
+            conn, request = job
             pushed = None
             try:
                 conn.setblocking(True)
                 conn.settimeout(READ_TIMEOUT_S)
-                self._handler(conn, conn.getpeername(), self)
+                self._handler(job, conn.getpeername(), self)
             except _Pushed as e:
                 pushed = e.kind
             except Exception:  # noqa: BLE001 - one broken connection never ends the server
@@ -649,6 +712,29 @@ class CueDisplay:
         self.close()
 
 
+def _request_size(got: bytes) -> tuple[int, int] | None:
+    """Where the head of the HTTP request whose first bytes are ``got`` ends, and the request's whole
+    length (the head and the body its ``Content-Length`` announces); None while the head has not ended.
+    A body this server does not take (chunked, an unreadable or too large length) is not waited for:
+    the head alone is answered (with its error)."""
+    end = got.find(b"\r\n\r\n")
+    end = end + 4 if end >= 0 else -1
+    bare = got.find(b"\n\n")
+    if bare >= 0 and (end < 0 or bare + 2 < end):
+        end = bare + 2
+    if end < 0:
+        return None
+    for line in got[:end].split(b"\n")[1:]:
+        name, _, value = line.partition(b":")
+        if name.strip().lower() == b"content-length":
+            try:
+                body = int(value.strip())
+            except ValueError:
+                return end, end
+            return end, end + body if 0 <= body <= MAX_BODY else end
+    return end, end
+
+
 def _ws_frame(payload: bytes) -> bytes:
     """One unmasked WebSocket text frame (server to browser)."""
     n = len(payload)
@@ -675,9 +761,11 @@ def _handler_class(display):
     class Handler(BaseHTTPRequestHandler):
         timeout = READ_TIMEOUT_S
 
-        def setup(self):
-            super().setup()
+        def setup(self):          # the request, whole, was read in the waiting room; the answer goes out here
+            self.connection, request = self.request
             self.connection.settimeout(READ_TIMEOUT_S)
+            self.rfile = io.BytesIO(request)
+            self.wfile = self.connection.makefile("wb")
 
         def _cookie_ok(self) -> bool:
             from http.cookies import CookieError, SimpleCookie
@@ -794,7 +882,7 @@ def _handler_class(display):
                 return
             try:
                 size = int(self.headers.get("Content-Length") or 0)
-                if not 0 <= size <= 4096:
+                if not 0 <= size <= MAX_BODY:
                     raise ValueError("a command is a few bytes of JSON")
                 result = display.command(*parse_command(json.loads(self.rfile.read(size) or b"{}")))
             except (ValueError, UserError) as e:
