@@ -460,7 +460,8 @@ class URRobot(URRecovery, Robot):
             e.stats.profile_ms = period_profile(stamps[:k], marks[:k], extra[:k], fed=fed[:k])
             if isinstance(e, ProgramStopped) and k:     # the watchdog's silence may be this stream's own
                 longest = max(e.stats.period_ms["max"], (clock() - stamps[k - 1]) * 1e3)   # the last one: to now
-                e.message = f"{e.message} (this stream's longest period: {longest:.0f} ms, {k} samples sent)"
+                said, sep, advice = e.message.partition("; the arm braked")     # the figure before the advice
+                e.message = f"{said} (this stream's longest period: {longest:.0f} ms, {k} samples sent){sep}{advice}"
                 e.args = (e.message,)
             raise
         except BaseException as e:  # the owner went away or interrupted: a stop continues what was sent
