@@ -142,6 +142,9 @@ def test_the_readmes_qlab_cues_run_the_show_across_the_lan(lan, tmp_path):
                     capture_output=True, text=True)
         assert r.returncode == 0 and r.stdout.strip() == "sent /breathless/go to 192.168.1.20:53100", r.stderr
         at = console.expect(r"^\[entry\] cue 1/7 Tap to begin", 20, at)
+        # the HOLD Network cue: plain OSC, no secret (at once: cue 1 waits 20 s for its tap, then plays on)
+        lan.send("qlab", SHOW, [plain("/breathless/hold")])
+        at = console.expect(r"^\[held\] cue 1/7", 20, at)
         # "… goto 12 … likewise": the short show has 7 cues, so the reason comes back to QLab's port
         r = lan.run("qlab", ["/bin/sh", "-c", script.replace(" go ", " goto 12 ")],
                     env=env_with_the_kit(HOME=str(home)), capture_output=True, text=True)
@@ -150,9 +153,6 @@ def test_the_readmes_qlab_cues_run_the_show_across_the_lan(lan, tmp_path):
         assert (port, source) == (REPLY_PORT, LAPTOP)
         address, (why,) = osc(data)
         assert address == "/breathless/error" and "cues 1–7" in why
-        # the HOLD Network cue: plain OSC, no secret
-        lan.send("qlab", SHOW, [plain("/breathless/hold")])
-        at = console.expect(r"^\[held\] cue 1/7", 20, at)
         lan.send("qlab", SHOW, [plain("/breathless/state")])
         address, params = osc(qlab.next()[3])
         assert address == "/breathless/state" and params[:3] == [1, 7, "held"]
