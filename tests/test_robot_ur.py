@@ -313,6 +313,9 @@ def test_cli_play_on_the_emulator_writes_measured_stats(tmp_path, capsys):
     assert 1.9 < figures["duration_s"] < 4.0 and isinstance(figures["deadline_misses"], int)
     p = figures["period_ms"]
     assert 1.5 < p["p50"] < 3.0 and p["p50"] <= p["p99"] <= p["max"] and p["max"] != 2.0  # measured, not nominal
-    assert 0 < figures["max_tracking_error_rad"] < 0.05
+    # the emulator's servoJ (feed-forward, motion.servo_velocity) tracks exactly while each period's
+    # command lands in its own tick: 0.0 is a measurement too (seen in CI); a late or bunched command
+    # leaves about one period's step (~2 mrad here)
+    assert 0.0 <= figures["max_tracking_error_rad"] < 0.05
     assert status["safety_mode"] == 1
     assert "1001 samples" in capsys.readouterr().out
