@@ -483,6 +483,11 @@ class CueDisplay:
             return "waiting"
         if size is None or size[0] > MAX_HEAD:
             try:
+                for _ in range(4):              # what else came, read: a close with unread input would reset
+                    conn.recv(1 << 16)          # the connection, and the client might not see the answer
+            except OSError:
+                pass
+            try:
                 conn.send(b"HTTP/1.1 431 Request Header Fields Too Large\r\nConnection: close\r\n"
                           b"Content-Length: 0\r\n\r\n")
             except OSError:
