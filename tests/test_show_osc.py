@@ -435,9 +435,12 @@ def test_osc_hold_stops_the_arm_while_the_show_process_holds_its_gil(show, tmp_p
     send_command(to, "go", secret=key)
     assert wait_for(lambda: show.status()["phase"] == "body" and show.runner.robot is not None, 10)
     time.sleep(0.6)                                     # the gate has the stop channel (handed every 0.25 s)
-    t = time.perf_counter()
-    re.match(r"(a+)+$", "a" * 18 + "b")
-    n = 18 + max(0, math.ceil(math.log2(1.2 / max(time.perf_counter() - t, 1e-4))))   # ≈ 1.2 s of regex
+    fastest = math.inf             # the regex's undisturbed speed (a busy moment only slows one try):
+    for _ in range(3):             # its time doubles with each "a", so the stall below is at least 1.5 s
+        t = time.perf_counter()
+        re.match(r"(a+)+$", "a" * 18 + "b")
+        fastest = min(fastest, time.perf_counter() - t)
+    n = 18 + max(0, math.ceil(math.log2(1.5 / max(fastest, 1e-4))))
     sender = subprocess.Popen([sys.executable, "-I", "-c",
                                "import socket, sys, time\n"
                                "s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)\n"
