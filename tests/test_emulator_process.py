@@ -22,7 +22,10 @@ def test_two_emulators_at_once(tmp_path):
         with receive(a.host) as ra, receive(b.host) as rb, control(b.host) as cb:
             q = rb.getActualQ()
             assert cb.moveJ([q[0] - 0.2, *q[1:]], 1.5, 3.0)
-            assert rb.getActualQ()[0] == pytest.approx(q[0] - 0.2, abs=1e-9)
+            # there, as the receive session reports it (its packages may trail the control interface's
+            # "done" by one or two on a busy machine: 2.4e-7 rad short once in CI)
+            assert wait_until(lambda: abs(rb.getActualQ()[0] - (q[0] - 0.2)) <= 1e-9, timeout=1.0), \
+                rb.getActualQ()[0] - (q[0] - 0.2)
             assert ra.getActualQ()[0] == pytest.approx(q[0], abs=1e-12)  # the other arm did not move
         assert a.events("command") == []
         assert [e["name"] for e in b.events("command") if e["name"] != "clear"] == ["moveJ"]
