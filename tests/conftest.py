@@ -56,15 +56,6 @@ if "PYTEST_XDIST_WORKER" not in os.environ:
 #   while the other idles. A file not named there keeps its place (a name that no longer
 #   exists is harmless).
 # Without xdist (``pytest tests/test_x.py``) nothing changes but the order of the files.
-LONGEST_FIRST = [
-    # Measured with --durations on a shared two-core machine (see the Makefile's `test`); a
-    # name is a test file's, JUPYTERLAB_GROUP (the files on the session's JupyterLab) or
-    # CONTROLLER_GROUP (the files that start an emulator).
-    "controller",
-    "test_samples_workday.py",
-    "jupyterlab",
-    "test_samples.py",
-]
 JUPYTERLAB_GROUP = "jupyterlab"
 CONTROLLER_GROUP = "controller"
 """The files that start a controller emulator (its process, or the ``emulator`` marker) run one after
@@ -74,6 +65,16 @@ polling its socket every 0.1 ms): two such pairs at once, one per worker, kept t
 share near full, and the kernel then runs ordinary work ahead of them for a while (a driver's
 watchdog feeder went unscheduled for 100 ms and the emulator stopped the program). A show has one
 driver and its controller is another machine; the test machine must not stand for two of each."""
+
+LONGEST_FIRST = [
+    # Measured with --durations on a shared two-core machine (see the Makefile's `test`); a
+    # name is a test file's, JUPYTERLAB_GROUP (the files on the session's JupyterLab) or
+    # CONTROLLER_GROUP (the files that start an emulator).
+    CONTROLLER_GROUP,
+    "test_samples_workday.py",
+    JUPYTERLAB_GROUP,
+    "test_samples.py",
+]
 
 
 def _starts_an_emulator(path, its) -> bool:
